@@ -1,0 +1,1 @@
+# calibrate: program and library land with its issue

@@ -1,0 +1,1 @@
+# cooker: program and library land with its issue

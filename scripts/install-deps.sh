@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the toolchain builds against, only those that are
+# missing: a machine that has them all is left untouched (no apt-get update).
+set -euo pipefail
+
+packages=(
+  build-essential cmake clang-format
+  libeigen3-dev            # dense/sparse linear algebra, geometry types
+  libnlopt-cxx-dev         # derivative-free fits in calibrate
+  libcgal-dev libgmp-dev libmpfr-dev  # shell IO + repair/validation, Delaunay
+  libboost-dev             # Boost.Geometry R-trees
+  libembree-dev            # ray casts and closest-point queries against shells
+  libhdf5-dev              # packing files, calibration cache, results
+  libgtest-dev libgmock-dev googletest
+  libyaml-cpp-dev          # case files
+  libgmsh-dev              # reading .msh volume meshes
+  libbenchmark-dev         # bench/
+  libomp-dev               # OpenMP runtime headers (GCC uses libgomp)
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+if ! $SUDO apt-get install -y --no-install-recommends "${missing[@]}"; then
+  $SUDO apt-get update
+  $SUDO apt-get install -y --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,1 @@
+# solver: program and library land with its issue
