@@ -1,0 +1,67 @@
+#pragma once
+// Volume meshes of linear hexahedra (H8) or tetrahedra (T4), one type per mesh.
+//
+// Node ordering follows Gmsh/VTK. H8: nodes 0-3 the bottom face (ζ = -1)
+// counter-clockwise seen from +ζ, 4-7 the top face above them, reference
+// coordinates (ξ,η,ζ) of node a = (∓1, ∓1, ∓1) as in h8_reference_nodes().
+// T4: nodes 0,1,2 counter-clockwise seen from node 3 (positive volume).
+// Local faces (h8_faces / t4_faces) are listed with outward orientation.
+
+#include "shared/geometry/types.hpp"
+
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace fdem {
+
+enum class ElementType { H8, T4 };
+
+constexpr int nodes_per_element(ElementType t) { return t == ElementType::H8 ? 8 : 4; }
+constexpr int faces_per_element(ElementType t) { return t == ElementType::H8 ? 6 : 4; }
+constexpr int nodes_per_face(ElementType t) { return t == ElementType::H8 ? 4 : 3; }
+const char* to_string(ElementType t);
+
+// Outward-oriented local faces (counter-clockwise seen from outside).
+inline constexpr std::array<std::array<int, 4>, 6> h8_faces{{
+    {0, 3, 2, 1}, // ζ = -1
+    {4, 5, 6, 7}, // ζ = +1
+    {0, 1, 5, 4}, // η = -1
+    {1, 2, 6, 5}, // ξ = +1
+    {2, 3, 7, 6}, // η = +1
+    {3, 0, 4, 7}, // ξ = -1
+}};
+inline constexpr std::array<std::array<int, 3>, 4> t4_faces{{
+    {0, 2, 1},
+    {0, 1, 3},
+    {1, 2, 3},
+    {0, 3, 2},
+}};
+inline constexpr std::array<std::array<double, 3>, 8> h8_reference_nodes{{
+    {-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
+    {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1},
+}};
+
+struct VolumeMesh {
+  ElementType type = ElementType::H8;
+  MatX3d nodes;  // (n, 3) reference coordinates
+  MatXi elements; // (e, 8) or (e, 4)
+  // Named groups (Gmsh physical groups, generator faces such as "xmin").
+  std::map<std::string, std::vector<Index>> node_groups;
+  std::map<std::string, std::vector<Index>> element_groups;
+
+  Index num_nodes() const { return nodes.rows(); }
+  Index num_elements() const { return elements.rows(); }
+};
+
+// Signed element volume (exact for T4, 2×2×2 Gauss for H8).
+double element_volume(const VolumeMesh& mesh, Index element);
+double mesh_volume(const VolumeMesh& mesh);
+Box3 mesh_bbox(const VolumeMesh& mesh);
+
+// Throws InputError if an index is out of range, an element is degenerate or
+// inverted (non-positive volume), or a group names a missing node or element.
+void check_mesh(const VolumeMesh& mesh, const std::string& what);
+
+} // namespace fdem
