@@ -1,1 +1,3 @@
-# solver: program and library land with its issue
+add_subdirectory(common)
+add_subdirectory(fem)
+add_subdirectory(dem)

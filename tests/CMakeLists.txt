@@ -1,1 +1,3 @@
 add_subdirectory(shared)
+add_subdirectory(cooker)
+add_subdirectory(solver)

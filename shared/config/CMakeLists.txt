@@ -1,3 +1,1 @@
-# owned by the config work; sources added as they land
-add_library(fdem_config INTERFACE)
-target_link_libraries(fdem_config INTERFACE fdem_geometry fdem_util)
+fdem_add_library(fdem_config SOURCES parameters.cpp cli.cpp DEPS fdem_util yaml-cpp)

@@ -1,3 +1,3 @@
-# owned by the io work; sources added as they land
-add_library(fdem_io INTERFACE)
-target_link_libraries(fdem_io INTERFACE fdem_geometry fdem_util)
+fdem_add_library(fdem_io
+  SOURCES h5.cpp atomic_file.cpp packing.cpp calibration_cache.cpp xdmf.cpp
+  DEPS fdem_geometry fdem_util hdf5::hdf5_cpp hdf5::hdf5)

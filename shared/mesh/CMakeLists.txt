@@ -1,3 +1,3 @@
-# owned by the mesh work; sources added as they land
-add_library(fdem_mesh INTERFACE)
-target_link_libraries(fdem_mesh INTERFACE fdem_geometry fdem_util)
+fdem_add_library(fdem_mesh
+  SOURCES shell.cpp volume_mesh.cpp generators.cpp gmsh_reader.cpp boundary_shell.cpp
+  DEPS fdem_geometry fdem_util CGAL::CGAL gmsh::gmsh)

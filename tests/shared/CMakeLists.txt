@@ -1,1 +1,5 @@
 add_subdirectory(geometry)
+add_subdirectory(util)
+add_subdirectory(config)
+add_subdirectory(mesh)
+add_subdirectory(io)

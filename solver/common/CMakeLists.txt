@@ -1,0 +1,1 @@
+# solver/common lands with its issue

@@ -1,0 +1,1 @@
+# solver/dem lands with its issue

@@ -1,0 +1,1 @@
+# solver/fem lands with its issue

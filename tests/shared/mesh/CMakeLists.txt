@@ -1,0 +1,2 @@
+fdem_add_test(test_shell SOURCES test_shell.cpp DEPS fdem_mesh)
+fdem_add_test(test_volume_mesh SOURCES test_volume_mesh.cpp DEPS fdem_mesh)

@@ -1,0 +1,2 @@
+add_subdirectory(fem)
+add_subdirectory(dem)
