@@ -1,1 +1,3 @@
-# Google Benchmark binaries (one per hot kernel); run them from build/release/bin.
+add_subdirectory(cooker)
+add_subdirectory(fem)
+add_subdirectory(dem)

@@ -35,10 +35,10 @@ struct PackingMeta {
 };
 
 struct Packing {
-  MatX3d position;                  // (N, 3)
-  Eigen::VectorXd radius;           // (N)
+  MatX3d position;                       // (N, 3)
+  Eigen::VectorXd radius;                // (N)
   std::vector<std::uint8_t> on_boundary; // (N)
-  MatX2i pairs;                     // (M, 2), i < j
+  MatX2i pairs;                          // (M, 2), i < j
   Shell shell;
   PackingMeta meta;
 

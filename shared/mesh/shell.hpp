@@ -20,7 +20,7 @@ struct Shell {
 
 // What validation did to the input, so callers can tell the user.
 struct ShellReport {
-  bool reoriented = false;  // all faces flipped to face outward
+  bool reoriented = false; // all faces flipped to face outward
   Index duplicate_vertices_merged = 0;
 };
 

@@ -18,9 +18,15 @@ namespace fdem {
 
 enum class ElementType { H8, T4 };
 
-constexpr int nodes_per_element(ElementType t) { return t == ElementType::H8 ? 8 : 4; }
-constexpr int faces_per_element(ElementType t) { return t == ElementType::H8 ? 6 : 4; }
-constexpr int nodes_per_face(ElementType t) { return t == ElementType::H8 ? 4 : 3; }
+constexpr int nodes_per_element(ElementType t) {
+  return t == ElementType::H8 ? 8 : 4;
+}
+constexpr int faces_per_element(ElementType t) {
+  return t == ElementType::H8 ? 6 : 4;
+}
+constexpr int nodes_per_face(ElementType t) {
+  return t == ElementType::H8 ? 4 : 3;
+}
 const char* to_string(ElementType t);
 
 // Outward-oriented local faces (counter-clockwise seen from outside).
@@ -39,13 +45,19 @@ inline constexpr std::array<std::array<int, 3>, 4> t4_faces{{
     {0, 3, 2},
 }};
 inline constexpr std::array<std::array<double, 3>, 8> h8_reference_nodes{{
-    {-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
-    {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1},
+    {-1, -1, -1},
+    {1, -1, -1},
+    {1, 1, -1},
+    {-1, 1, -1},
+    {-1, -1, 1},
+    {1, -1, 1},
+    {1, 1, 1},
+    {-1, 1, 1},
 }};
 
 struct VolumeMesh {
   ElementType type = ElementType::H8;
-  MatX3d nodes;  // (n, 3) reference coordinates
+  MatX3d nodes;   // (n, 3) reference coordinates
   MatXi elements; // (e, 8) or (e, 4)
   // Named groups (Gmsh physical groups, generator faces such as "xmin").
   std::map<std::string, std::vector<Index>> node_groups;

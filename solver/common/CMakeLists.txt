@@ -1,1 +1,1 @@
-# solver/common lands with its issue
+fdem_add_library(fdem_solver_common SOURCES time_function.cpp DEPS fdem_util)

@@ -1,0 +1,1 @@
+# bench_cooker lands with its issue

@@ -1,0 +1,1 @@
+# bench_dem lands with its issue

@@ -1,0 +1,1 @@
+# bench_fem lands with its issue

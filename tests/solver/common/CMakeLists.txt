@@ -1,0 +1,1 @@
+fdem_add_test(test_time_function SOURCES test_time_function.cpp DEPS fdem_solver_common)
