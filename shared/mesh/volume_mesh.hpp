@@ -67,13 +67,27 @@ struct VolumeMesh {
   Index num_elements() const { return elements.rows(); }
 };
 
-// Signed element volume (exact for T4, 2×2×2 Gauss for H8).
+// Signed element volume (exact for T4, 2×2×2 Gauss for H8; the Gauss rule is
+// exact for the trilinear H8 map, whose Jacobian determinant is a polynomial of
+// degree ≤ 2 in each reference coordinate).
 double element_volume(const VolumeMesh& mesh, Index element);
 double mesh_volume(const VolumeMesh& mesh);
+// Box of all nodes (empty for a mesh without nodes).
 Box3 mesh_bbox(const VolumeMesh& mesh);
+// Mean of the element's node coordinates.
+Point3 element_centroid(const VolumeMesh& mesh, Index element);
+
+// Mesh node ids of local face `face` of `element`, in the outward order of
+// h8_faces / t4_faces; for T4 the fourth entry is -1.
+std::array<Index, 4> element_face(const VolumeMesh& mesh, Index element, int face);
 
 // Throws InputError if an index is out of range, an element is degenerate or
 // inverted (non-positive volume), or a group names a missing node or element.
+// The message starts with `what` (a file name, "generated box") and names the
+// element, node or group. Also rejected: an element table whose width does not
+// match the type, non-finite coordinates, an element repeating a node, and an
+// H8 whose Jacobian determinant is non-positive at a Gauss point (an inverted
+// corner can hide behind a positive total volume).
 void check_mesh(const VolumeMesh& mesh, const std::string& what);
 
 } // namespace fdem
