@@ -1,0 +1,685 @@
+#include "shared/io/h5.hpp"
+
+#include "shared/util/error.hpp"
+
+#include <H5Cpp.h>
+
+#include <algorithm>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <system_error>
+
+namespace fdem::h5 {
+
+namespace fs = std::filesystem;
+
+const char* to_string(ElementClass c) {
+  switch (c) {
+  case ElementClass::floating:
+    return "floating-point";
+  case ElementClass::integer:
+    return "integer";
+  case ElementClass::string:
+    return "string";
+  case ElementClass::other:
+    return "non-numeric";
+  }
+  return "?";
+}
+
+std::string to_string(const Shape& shape) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < shape.size(); ++i) {
+    if (i > 0) s += ",";
+    const Dim& d = shape[i];
+    if (d.name.empty())
+      s += std::to_string(d.size);
+    else if (d.size < 0)
+      s += d.name;
+    else
+      s += d.name + "=" + std::to_string(d.size);
+  }
+  return s + ")";
+}
+
+std::string to_string(const std::vector<Index>& dims) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < dims.size(); ++i) {
+    if (i > 0) s += ",";
+    s += std::to_string(dims[i]);
+  }
+  return s + ")";
+}
+
+namespace {
+
+// Our messages replace HDF5's multi-line error-stack dump.
+void init_library() {
+  static std::once_flag once;
+  std::call_once(once, [] { H5::Exception::dontPrint(); });
+}
+
+herr_t innermost_error(unsigned n, const H5E_error2_t* err, void* client) {
+  auto* out = static_cast<std::string*>(client);
+  if (n == 0 && err->desc != nullptr) *out = err->desc;
+  return 0;
+}
+
+// The most specific message on HDF5's error stack (where the failure was
+// detected), e.g. "truncated file: eof = 1024, ...". Must be called before any
+// other HDF5 call clears the stack.
+std::string stack_detail() {
+  std::string inner;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_error, &inner);
+  return inner.empty() ? "no detail from HDF5" : inner;
+}
+
+std::string detail(const H5::Exception& e) {
+  std::string inner;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_error, &inner);
+  if (inner.empty()) inner = e.getDetailMsg();
+  return inner;
+}
+
+const H5::PredType& memory_type(Kind k) {
+  switch (k) {
+  case Kind::float64:
+    return H5::PredType::NATIVE_DOUBLE;
+  case Kind::int64:
+    return H5::PredType::NATIVE_INT64;
+  case Kind::uint8:
+    return H5::PredType::NATIVE_UINT8;
+  }
+  return H5::PredType::NATIVE_DOUBLE;
+}
+
+const H5::PredType& file_type(Kind k) {
+  switch (k) {
+  case Kind::float64:
+    return H5::PredType::IEEE_F64LE;
+  case Kind::int64:
+    return H5::PredType::STD_I64LE;
+  case Kind::uint8:
+    return H5::PredType::STD_U8LE;
+  }
+  return H5::PredType::IEEE_F64LE;
+}
+
+ElementClass class_of(H5T_class_t c) {
+  switch (c) {
+  case H5T_FLOAT:
+    return ElementClass::floating;
+  case H5T_INTEGER:
+    return ElementClass::integer;
+  case H5T_STRING:
+    return ElementClass::string;
+  default:
+    return ElementClass::other;
+  }
+}
+
+ElementClass wanted_class(Kind k) {
+  return k == Kind::float64 ? ElementClass::floating : ElementClass::integer;
+}
+
+// "/a/b/" and "a/b" both mean "/a/b".
+std::string normalize(const std::string& p) {
+  std::string s = p.empty() || p.front() != '/' ? "/" + p : p;
+  while (s.size() > 1 && s.back() == '/') s.pop_back();
+  return s;
+}
+
+H5::StrType utf8_string_type() {
+  H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
+  t.setCset(H5T_CSET_UTF8);
+  return t;
+}
+
+} // namespace
+
+struct File::Impl {
+  fs::path path;
+  std::string name; // as the user gave it, for messages
+  H5::H5File file;
+
+  [[noreturn]] void fail_read(const std::string& what, const H5::Exception& e) const {
+    throw InputError(cat(name, ": cannot read ", what, ": ", detail(e)));
+  }
+  [[noreturn]] void fail_write(const std::string& what, const H5::Exception& e) const {
+    throw RuntimeError(cat(name, ": cannot write ", what, ": ", detail(e)));
+  }
+
+  // H5Lexists fails rather than answering "no" when a parent is missing or
+  // not a group, so the path is walked prefix by prefix; a failure then means
+  // corrupt metadata.
+  bool exists(const std::string& object) const {
+    const std::string p = normalize(object);
+    if (p == "/") return true;
+    std::size_t pos = 1;
+    while (true) {
+      const std::size_t next = p.find('/', pos);
+      const std::string prefix = p.substr(0, next);
+      const htri_t found = H5Lexists(file.getId(), prefix.c_str(), H5P_DEFAULT);
+      if (found < 0)
+        throw_input(name, ": cannot read ", prefix, ", the file is corrupt (", stack_detail(), ")");
+      if (found == 0) return false;
+      const htri_t resolves = H5Oexists_by_name(file.getId(), prefix.c_str(), H5P_DEFAULT);
+      if (resolves <= 0) return false; // a dangling soft link
+      if (next == std::string::npos) return true;
+      if (type_of(prefix) != H5O_TYPE_GROUP) return false;
+      pos = next + 1;
+    }
+  }
+
+  H5O_type_t type_of(const std::string& object) const {
+    try {
+      return file.childObjType(normalize(object));
+    } catch (const H5::Exception& e) {
+      fail_read(object, e);
+    }
+  }
+
+  // A group or a dataset, for attribute access (H5Object cannot be owned
+  // through its base: its destructor is protected).
+  struct Object {
+    std::optional<H5::Group> group;
+    std::optional<H5::DataSet> dataset;
+    H5::H5Object* operator->() {
+      return group ? static_cast<H5::H5Object*>(&*group) : static_cast<H5::H5Object*>(&*dataset);
+    }
+  };
+
+  Object open_object(const std::string& object) const {
+    const std::string p = normalize(object);
+    if (!exists(p)) throw_input(name, ": group or dataset ", p, " is missing");
+    Object o;
+    try {
+      switch (type_of(p)) {
+      case H5O_TYPE_GROUP:
+        o.group = file.openGroup(p);
+        return o;
+      case H5O_TYPE_DATASET:
+        o.dataset = file.openDataSet(p);
+        return o;
+      default:
+        break;
+      }
+    } catch (const H5::Exception& e) {
+      fail_read(p, e);
+    }
+    throw_input(name, ": ", p, " is neither a group nor a dataset");
+  }
+
+  H5::Attribute open_attribute(const std::string& object, const std::string& attr,
+                               ElementClass want) const {
+    auto o = open_object(object);
+    const std::string where = cat("attribute ", attr, " of ", normalize(object));
+    try {
+      if (!o->attrExists(attr)) throw_input(name, ": ", where, " is missing");
+      H5::Attribute a = o->openAttribute(attr);
+      const ElementClass got = class_of(a.getTypeClass());
+      if (got != want)
+        throw_input(name, ": ", where, " has ", to_string(got), " type, expected ",
+                    to_string(want));
+      return a;
+    } catch (const H5::Exception& e) {
+      fail_read(where, e);
+    }
+  }
+
+  H5::Attribute open_scalar_attribute(const std::string& object, const std::string& attr,
+                                      ElementClass want) const {
+    H5::Attribute a = open_attribute(object, attr, want);
+    const hssize_t n = a.getSpace().getSimpleExtentNpoints();
+    if (n != 1)
+      throw_input(name, ": attribute ", attr, " of ", normalize(object), " has ", n,
+                  " values, expected one");
+    return a;
+  }
+
+  // Replaces an existing attribute of that name.
+  H5::Attribute new_attribute(const std::string& object, const std::string& attr,
+                              const H5::DataType& type, const H5::DataSpace& space) {
+    auto o = open_object(object);
+    if (o->attrExists(attr)) o->removeAttr(attr);
+    return o->createAttribute(attr, type, space);
+  }
+};
+
+File::File(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+File::File(File&&) noexcept = default;
+File& File::operator=(File&&) noexcept = default;
+
+File::~File() {
+  if (!impl_) return;
+  try {
+    impl_->file.close();
+  } catch (...) {
+    // Destructors must not throw; close() reports errors for callers who care.
+  }
+}
+
+File File::open_read(const fs::path& file) {
+  init_library();
+  const std::string name = file.string();
+  std::error_code ec;
+  const fs::file_status st = fs::status(file, ec);
+  if (!fs::exists(st)) throw_input(name, ": no such file");
+  if (!fs::is_regular_file(st)) throw_input(name, ": not a regular file");
+  bool is_hdf5 = false;
+  try {
+    is_hdf5 = H5::H5File::isHdf5(name);
+  } catch (const H5::Exception&) {
+    is_hdf5 = false;
+  }
+  if (!is_hdf5) throw_input(name, ": not an HDF5 file (no HDF5 signature)");
+  auto impl = std::make_unique<Impl>();
+  impl->path = file;
+  impl->name = name;
+  try {
+    impl->file = H5::H5File(name, H5F_ACC_RDONLY);
+  } catch (const H5::Exception& e) {
+    const std::string why = detail(e);
+    if (why.find("lock file") != std::string::npos)
+      throw_input(name, ": cannot lock the file (", why,
+                  "); on file systems without locking set HDF5_USE_FILE_LOCKING=FALSE");
+    throw_input(name, ": cannot open as HDF5, the file is truncated or corrupt (", why, ")");
+  }
+  return File(std::move(impl));
+}
+
+File File::open_rw(const fs::path& file) {
+  // Same checks as for reading, then reopen with write access.
+  {
+    File probe = open_read(file);
+    probe.close();
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->path = file;
+  impl->name = file.string();
+  try {
+    impl->file = H5::H5File(impl->name, H5F_ACC_RDWR);
+  } catch (const H5::Exception& e) {
+    throw RuntimeError(cat(impl->name, ": cannot open for writing: ", detail(e)));
+  }
+  return File(std::move(impl));
+}
+
+File File::create(const fs::path& file) {
+  init_library();
+  auto impl = std::make_unique<Impl>();
+  impl->path = file;
+  impl->name = file.string();
+  try {
+    impl->file = H5::H5File(impl->name, H5F_ACC_TRUNC);
+  } catch (const H5::Exception& e) {
+    throw RuntimeError(cat(impl->name, ": cannot create HDF5 file: ", detail(e)));
+  }
+  return File(std::move(impl));
+}
+
+const fs::path& File::path() const {
+  return impl_->path;
+}
+
+void File::close() {
+  try {
+    impl_->file.close();
+  } catch (const H5::Exception& e) {
+    throw RuntimeError(cat(impl_->name, ": cannot close: ", detail(e)));
+  }
+}
+
+bool File::exists(const std::string& object) const {
+  return impl_->exists(object);
+}
+
+bool File::is_group(const std::string& object) const {
+  return exists(object) && impl_->type_of(object) == H5O_TYPE_GROUP;
+}
+
+bool File::is_dataset(const std::string& object) const {
+  return exists(object) && impl_->type_of(object) == H5O_TYPE_DATASET;
+}
+
+std::vector<std::string> File::children(const std::string& group) const {
+  const std::string g = normalize(group);
+  if (!exists(g)) throw_input(impl_->name, ": group ", g, " is missing");
+  if (!is_group(g)) throw_input(impl_->name, ": ", g, " is not a group");
+  std::vector<std::string> names;
+  try {
+    const H5::Group gr = impl_->file.openGroup(g);
+    const hsize_t n = gr.getNumObjs();
+    names.reserve(n);
+    for (hsize_t i = 0; i < n; ++i) names.push_back(gr.getObjnameByIdx(i));
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("group ", g), e);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+void File::create_group(const std::string& group) {
+  const std::string g = normalize(group);
+  if (exists(g)) {
+    if (!is_group(g))
+      throw_runtime(impl_->name, ": cannot create group ", g, ": a dataset is there");
+    return;
+  }
+  try {
+    H5::LinkCreatPropList lcpl;
+    lcpl.setCreateIntermediateGroup(true);
+    impl_->file.createGroup(g, lcpl);
+  } catch (const H5::Exception& e) {
+    impl_->fail_write(cat("group ", g), e);
+  }
+}
+
+void File::remove(const std::string& object) {
+  const std::string p = normalize(object);
+  try {
+    impl_->file.unlink(p);
+  } catch (const H5::Exception& e) {
+    throw RuntimeError(cat(impl_->name, ": cannot remove ", p, ": ", detail(e)));
+  }
+}
+
+void File::write(const std::string& dataset, std::span<const double> values) {
+  write_raw(dataset, Kind::float64, values.data(), {Index(values.size())});
+}
+void File::write(const std::string& dataset, std::span<const std::int64_t> values) {
+  write_raw(dataset, Kind::int64, values.data(), {Index(values.size())});
+}
+void File::write(const std::string& dataset, std::span<const std::uint8_t> values) {
+  write_raw(dataset, Kind::uint8, values.data(), {Index(values.size())});
+}
+
+void File::write_raw(const std::string& dataset, Kind kind, const void* data,
+                     const std::vector<Index>& dims) {
+  const std::string p = normalize(dataset);
+  if (exists(p)) remove(p);
+  std::vector<hsize_t> extent(dims.begin(), dims.end());
+  Index count = 1;
+  for (const Index d : dims) count *= d;
+  try {
+    const H5::DataSpace space(static_cast<int>(extent.size()), extent.data());
+    H5::LinkCreatPropList lcpl;
+    lcpl.setCreateIntermediateGroup(true);
+    H5::DataSet ds =
+        impl_->file.createDataSet(p, file_type(kind), space, H5::DSetCreatPropList::DEFAULT,
+                                  H5::DSetAccPropList::DEFAULT, lcpl);
+    // HDF5 rejects a null buffer even for zero elements; the empty dataset is complete.
+    if (count > 0) ds.write(data, memory_type(kind));
+  } catch (const H5::Exception& e) {
+    impl_->fail_write(cat("dataset ", p), e);
+  }
+}
+
+std::vector<Index> File::shape(const std::string& dataset) const {
+  const std::string p = normalize(dataset);
+  if (!is_dataset(p)) throw_input(impl_->name, ": dataset ", p, " is missing");
+  try {
+    const H5::DataSpace space = impl_->file.openDataSet(p).getSpace();
+    const int rank = space.getSimpleExtentNdims();
+    std::vector<hsize_t> d(static_cast<std::size_t>(rank));
+    if (rank > 0) space.getSimpleExtentDims(d.data());
+    return {d.begin(), d.end()};
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("dataset ", p), e);
+  }
+}
+
+ElementClass File::element_class(const std::string& dataset) const {
+  const std::string p = normalize(dataset);
+  if (!is_dataset(p)) throw_input(impl_->name, ": dataset ", p, " is missing");
+  try {
+    return class_of(impl_->file.openDataSet(p).getTypeClass());
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("dataset ", p), e);
+  }
+}
+
+ElementType File::element_type(const std::string& dataset) const {
+  const std::string p = normalize(dataset);
+  if (!is_dataset(p)) throw_input(impl_->name, ": dataset ", p, " is missing");
+  try {
+    const H5::DataSet ds = impl_->file.openDataSet(p);
+    ElementType t;
+    t.element_class = class_of(ds.getTypeClass());
+    t.bytes = ds.getDataType().getSize();
+    if (t.element_class == ElementClass::integer)
+      t.is_signed = ds.getIntType().getSign() != H5T_SGN_NONE;
+    return t;
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("dataset ", p), e);
+  }
+}
+
+std::vector<Index> File::check_dataset(const std::string& dataset, Kind kind,
+                                       const Shape& expected) const {
+  const std::string p = normalize(dataset);
+  const std::string& name = impl_->name;
+  if (!exists(p)) throw_input(name, ": dataset ", p, " is missing");
+  if (!is_dataset(p)) throw_input(name, ": ", p, " is a group, expected a dataset");
+  const ElementClass got = element_class(p);
+  if (got != wanted_class(kind))
+    throw_input(name, ": dataset ", p, " has ", to_string(got), " elements, expected ",
+                to_string(wanted_class(kind)));
+  const std::vector<Index> dims = shape(p);
+  bool ok = dims.size() == expected.size();
+  for (std::size_t i = 0; ok && i < dims.size(); ++i)
+    ok = expected[i].size < 0 || expected[i].size == dims[i];
+  if (!ok)
+    throw_input(name, ": dataset ", p, " has shape ", to_string(dims), ", expected ",
+                to_string(expected));
+  return dims;
+}
+
+void File::read_raw(const std::string& dataset, Kind kind, void* out, Index count) const {
+  if (count == 0) return;
+  const std::string p = normalize(dataset);
+  try {
+    const H5::DataSet ds = impl_->file.openDataSet(p);
+    if (kind != Kind::uint8) {
+      ds.read(out, memory_type(kind));
+      return;
+    }
+    // Through int64 so that out-of-range values are reported, not clipped.
+    std::vector<std::int64_t> wide(static_cast<std::size_t>(count));
+    ds.read(wide.data(), H5::PredType::NATIVE_INT64);
+    auto* bytes = static_cast<std::uint8_t*>(out);
+    for (Index i = 0; i < count; ++i) {
+      const std::int64_t v = wide[static_cast<std::size_t>(i)];
+      if (v < 0 || v > 255)
+        throw_input(impl_->name, ": dataset ", p, " holds ", v, " at flat index ", i,
+                    ", expected values in [0, 255]");
+      bytes[i] = static_cast<std::uint8_t>(v);
+    }
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("dataset ", p), e);
+  }
+}
+
+bool File::has_attribute(const std::string& object, const std::string& name) const {
+  auto o = impl_->open_object(object);
+  try {
+    return o->attrExists(name);
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("attributes of ", normalize(object)), e);
+  }
+}
+
+std::vector<std::string> File::attribute_names(const std::string& object) const {
+  auto o = impl_->open_object(object);
+  std::vector<std::string> names;
+  try {
+    const int n = o->getNumAttrs();
+    for (int i = 0; i < n; ++i)
+      names.push_back(o->openAttribute(static_cast<unsigned>(i)).getName());
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("attributes of ", normalize(object)), e);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+ElementClass File::attribute_class(const std::string& object, const std::string& name) const {
+  auto o = impl_->open_object(object);
+  const std::string where = cat("attribute ", name, " of ", normalize(object));
+  try {
+    if (!o->attrExists(name)) throw_input(impl_->name, ": ", where, " is missing");
+    return class_of(o->openAttribute(name).getTypeClass());
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(where, e);
+  }
+}
+
+void File::write_attribute(const std::string& object, const std::string& name, double value) {
+  try {
+    impl_->new_attribute(object, name, file_type(Kind::float64), H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_DOUBLE, &value);
+  } catch (const H5::Exception& e) {
+    impl_->fail_write(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+}
+
+void File::write_attribute(const std::string& object, const std::string& name, std::int64_t value) {
+  try {
+    impl_->new_attribute(object, name, H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_INT64, &value);
+  } catch (const H5::Exception& e) {
+    impl_->fail_write(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+}
+
+void File::write_attribute(const std::string& object, const std::string& name,
+                           std::uint64_t value) {
+  try {
+    impl_->new_attribute(object, name, H5::PredType::STD_U64LE, H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_UINT64, &value);
+  } catch (const H5::Exception& e) {
+    impl_->fail_write(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+}
+
+void File::write_attribute(const std::string& object, const std::string& name,
+                           const std::string& value) {
+  try {
+    const H5::StrType type = utf8_string_type();
+    impl_->new_attribute(object, name, type, H5::DataSpace(H5S_SCALAR)).write(type, value);
+  } catch (const H5::Exception& e) {
+    impl_->fail_write(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+}
+
+void File::write_attribute(const std::string& object, const std::string& name,
+                           std::span<const double> values) {
+  try {
+    const hsize_t n = values.size();
+    H5::Attribute a =
+        impl_->new_attribute(object, name, file_type(Kind::float64), H5::DataSpace(1, &n));
+    if (n > 0) a.write(H5::PredType::NATIVE_DOUBLE, values.data());
+  } catch (const H5::Exception& e) {
+    impl_->fail_write(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+}
+
+void File::remove_attribute(const std::string& object, const std::string& name) {
+  auto o = impl_->open_object(object);
+  try {
+    o->removeAttr(name);
+  } catch (const H5::Exception& e) {
+    throw RuntimeError(cat(impl_->name, ": cannot remove attribute ", name, " of ",
+                           normalize(object), ": ", detail(e)));
+  }
+}
+
+double File::read_attribute_double(const std::string& object, const std::string& name) const {
+  const H5::Attribute a = impl_->open_scalar_attribute(object, name, ElementClass::floating);
+  double v = 0.0;
+  try {
+    a.read(H5::PredType::NATIVE_DOUBLE, &v);
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+  return v;
+}
+
+std::int64_t File::read_attribute_int64(const std::string& object, const std::string& name) const {
+  const H5::Attribute a = impl_->open_scalar_attribute(object, name, ElementClass::integer);
+  std::int64_t v = 0;
+  bool is_unsigned = false;
+  try {
+    is_unsigned = a.getIntType().getSign() == H5T_SGN_NONE;
+    if (is_unsigned) {
+      std::uint64_t u = 0;
+      a.read(H5::PredType::NATIVE_UINT64, &u);
+      if (u > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+        throw_input(impl_->name, ": attribute ", name, " of ", normalize(object), " = ", u,
+                    " does not fit a signed 64-bit integer");
+      v = static_cast<std::int64_t>(u);
+    } else {
+      a.read(H5::PredType::NATIVE_INT64, &v);
+    }
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+  return v;
+}
+
+std::uint64_t File::read_attribute_uint64(const std::string& object,
+                                          const std::string& name) const {
+  const H5::Attribute a = impl_->open_scalar_attribute(object, name, ElementClass::integer);
+  std::uint64_t v = 0;
+  try {
+    if (a.getIntType().getSign() == H5T_SGN_NONE) {
+      a.read(H5::PredType::NATIVE_UINT64, &v);
+    } else {
+      std::int64_t s = 0;
+      a.read(H5::PredType::NATIVE_INT64, &s);
+      if (s < 0)
+        throw_input(impl_->name, ": attribute ", name, " of ", normalize(object), " = ", s,
+                    " is negative, expected an unsigned integer");
+      v = static_cast<std::uint64_t>(s);
+    }
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+  return v;
+}
+
+std::string File::read_attribute_string(const std::string& object, const std::string& name) const {
+  const H5::Attribute a = impl_->open_scalar_attribute(object, name, ElementClass::string);
+  std::string v;
+  try {
+    // The attribute's own type: variable-length or fixed-length alike.
+    a.read(a.getStrType(), v);
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+  return v;
+}
+
+std::vector<double> File::read_attribute_doubles(const std::string& object, const std::string& name,
+                                                 const Dim& n) const {
+  const H5::Attribute a = impl_->open_attribute(object, name, ElementClass::floating);
+  std::vector<double> v;
+  try {
+    const H5::DataSpace space = a.getSpace();
+    const int rank = space.getSimpleExtentNdims();
+    std::vector<hsize_t> d(static_cast<std::size_t>(rank));
+    if (rank > 0) space.getSimpleExtentDims(d.data());
+    if (rank != 1 || (n.size >= 0 && Index(d[0]) != n.size))
+      throw_input(impl_->name, ": attribute ", name, " of ", normalize(object), " has shape ",
+                  to_string(std::vector<Index>(d.begin(), d.end())), ", expected ",
+                  to_string(Shape{n}));
+    v.resize(d[0]);
+    if (!v.empty()) a.read(H5::PredType::NATIVE_DOUBLE, v.data());
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("attribute ", name, " of ", normalize(object)), e);
+  }
+  return v;
+}
+
+} // namespace fdem::h5

@@ -1,0 +1,299 @@
+// The calibration cache: deterministic keys, put/find/keys round trips,
+// replacement, refusal of corrupted or mismatched entries, and the JSON form
+// that `calibrate --json` prints.
+
+#include "shared/io/calibration_cache.hpp"
+#include "shared/io/h5.hpp"
+#include "shared/io/packing.hpp"
+#include "shared/util/error.hpp"
+#include "tests/shared/io/io_test_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <regex>
+
+namespace fdem {
+namespace {
+
+using namespace fdem::testing;
+
+CalibrationRecipe default_recipe() {
+  CalibrationRecipe r;
+  r.name = "default";
+  r.radius_distribution = "uniform";
+  r.radius_spread = 0.2;
+  r.coordination_target = 6.0;
+  r.cooker_version = "0.1.0";
+  return r;
+}
+
+CalibrationEntry sample_entry(double E_target = 200e9, double nu_target = 0.3) {
+  CalibrationEntry e;
+  e.recipe = default_recipe();
+  e.nu_mu = 0.3;
+  e.E_target = E_target;
+  e.nu_target = nu_target;
+  e.E_mu = 1.234e12;
+  e.r_mu = 0.5678;
+  e.E = E_target + 2e8; // exact in binary
+  e.nu = 0.298;
+  e.E_spread = 1.5e9;
+  e.nu_spread = 4e-3;
+  e.failure_strain = std::numeric_limits<double>::quiet_NaN();
+  e.tensile_strength_target = 400e6;
+  e.n_particles = 10'123;
+  e.n_seeds = 4;
+  e.block_size = Vec3(20, 20, 40);
+  e.version = "0.1.0";
+  e.config = "E: 2e11\nnu: 0.3\nnote: \"quoted\" \\ back\tslash\x01";
+  e.created = "2024-05-01T12:00:00Z";
+  return e;
+}
+
+TEST(CalibrationKey, IsDeterministicReadableAndGroupSafe) {
+  const CalibrationRecipe r = default_recipe();
+  const std::string key = calibration_key(r, 0.3, 200e9, 0.3);
+  EXPECT_EQ(key,
+            "recipe=default,cooker=0.1.0,dist=uniform,spread=0.2,z=6,nu_mu=0.3,E=2e+11,nu=0.3");
+  EXPECT_EQ(calibration_key(r, 0.3, 200e9, 0.3), key);
+  EXPECT_EQ(key.rfind(recipe_key(r), 0), 0u); // the recipe part is a prefix
+  EXPECT_TRUE(std::regex_match(key, std::regex("[A-Za-z0-9.,=+_-]+")));
+  // Exact: values that differ in the last bit give different keys.
+  EXPECT_NE(calibration_key(r, 0.3, 200e9, 0.1 + 0.2), key);
+  EXPECT_NE(calibration_key(r, 0.3, 190e9, 0.3), key);
+  EXPECT_NE(calibration_key(r, 0.25, 200e9, 0.3), key);
+  CalibrationRecipe other = r;
+  other.cooker_version = "0.2.0";
+  EXPECT_NE(calibration_key(other, 0.3, 200e9, 0.3), key);
+  other = r;
+  other.radius_distribution = "lognormal";
+  EXPECT_NE(calibration_key(other, 0.3, 200e9, 0.3), key);
+}
+
+TEST(CalibrationKey, RefusesUnsafeNames) {
+  CalibrationRecipe r = default_recipe();
+  r.name = "my recipe/1";
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { calibration_key(r, 0.3, 1e9, 0.3); }),
+                     "my recipe/1", "letters, digits");
+  r = default_recipe();
+  r.radius_distribution = "gamma";
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { recipe_key(r); }), "gamma",
+                     "uniform, normal, lognormal");
+  r = default_recipe();
+  r.cooker_version = "";
+  EXPECT_THROW(recipe_key(r), InputError);
+}
+
+TEST(CalibrationCache, MissingFileIsAnEmptyCache) {
+  const fs::path dir = scratch_dir("cache_missing");
+  const CalibrationCache cache = CalibrationCache::open(dir / "cache.h5");
+  EXPECT_TRUE(cache.keys().empty());
+  EXPECT_FALSE(cache.find(calibration_key(default_recipe(), 0.3, 200e9, 0.3)).has_value());
+  EXPECT_FALSE(fs::exists(dir / "cache.h5"));
+}
+
+void expect_same(const CalibrationEntry& a, const CalibrationEntry& b) {
+  EXPECT_EQ(a.key, b.key);
+  EXPECT_EQ(a.recipe.name, b.recipe.name);
+  EXPECT_EQ(a.recipe.radius_distribution, b.recipe.radius_distribution);
+  EXPECT_EQ(a.recipe.radius_spread, b.recipe.radius_spread);
+  EXPECT_EQ(a.recipe.coordination_target, b.recipe.coordination_target);
+  EXPECT_EQ(a.recipe.cooker_version, b.recipe.cooker_version);
+  for (auto field :
+       {&CalibrationEntry::nu_mu, &CalibrationEntry::E_target, &CalibrationEntry::nu_target,
+        &CalibrationEntry::E_mu, &CalibrationEntry::r_mu, &CalibrationEntry::E,
+        &CalibrationEntry::nu, &CalibrationEntry::E_spread, &CalibrationEntry::nu_spread,
+        &CalibrationEntry::failure_strain, &CalibrationEntry::tensile_strength_target}) {
+    const double x = a.*field, y = b.*field;
+    EXPECT_TRUE(x == y || (std::isnan(x) && std::isnan(y))) << x << " vs " << y;
+  }
+  EXPECT_EQ(a.n_particles, b.n_particles);
+  EXPECT_EQ(a.n_seeds, b.n_seeds);
+  EXPECT_EQ(a.block_size, b.block_size);
+  EXPECT_EQ(a.version, b.version);
+  EXPECT_EQ(a.config, b.config);
+  EXPECT_EQ(a.created, b.created);
+}
+
+TEST(CalibrationCache, PutFindKeysRoundTrip) {
+  const fs::path dir = scratch_dir("cache_roundtrip");
+  CalibrationCache cache = CalibrationCache::open(dir / "cache.h5");
+  CalibrationEntry steel = sample_entry(200e9, 0.3);
+  CalibrationEntry kalthoff = sample_entry(190e9, 0.3);
+  kalthoff.failure_strain = 1.2e-3;
+  kalthoff.created.clear(); // put fills it
+  cache.put(steel);
+  cache.put(kalthoff);
+  EXPECT_EQ(listing(dir), std::vector<std::string>{"cache.h5"});
+
+  steel.key = calibration_key(steel.recipe, steel.nu_mu, steel.E_target, steel.nu_target);
+  const std::string kalthoff_key =
+      calibration_key(kalthoff.recipe, kalthoff.nu_mu, kalthoff.E_target, kalthoff.nu_target);
+  std::vector<std::string> expected{steel.key, kalthoff_key};
+  std::sort(expected.begin(), expected.end());
+
+  // A fresh handle sees what the file holds.
+  const CalibrationCache again = CalibrationCache::open(dir / "cache.h5");
+  EXPECT_EQ(again.keys(), expected);
+  const auto s = again.find(steel.key);
+  ASSERT_TRUE(s.has_value());
+  expect_same(*s, steel);
+  EXPECT_TRUE(std::isnan(s->failure_strain));
+  const auto k = again.find(kalthoff_key);
+  ASSERT_TRUE(k.has_value());
+  EXPECT_EQ(k->failure_strain, 1.2e-3);
+  EXPECT_TRUE(std::regex_match(k->created, std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ)")))
+      << k->created;
+  EXPECT_FALSE(again.find("recipe=nothing").has_value());
+  EXPECT_FALSE(again.find("../entries").has_value());
+}
+
+TEST(CalibrationCache, PutReplacesAnEntry) {
+  const fs::path file = scratch_dir("cache_replace") / "cache.h5";
+  CalibrationCache cache = CalibrationCache::open(file);
+  CalibrationEntry e = sample_entry();
+  cache.put(e);
+  cache.put(sample_entry(190e9, 0.3));
+  e.E_mu = 9.87e11;
+  e.r_mu = 0.4;
+  e.n_seeds = 8;
+  cache.put(e);
+  EXPECT_EQ(cache.keys().size(), 2u);
+  const auto back = cache.find(calibration_key(e.recipe, e.nu_mu, e.E_target, e.nu_target));
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->E_mu, 9.87e11);
+  EXPECT_EQ(back->r_mu, 0.4);
+  EXPECT_EQ(back->n_seeds, 8);
+}
+
+TEST(CalibrationCache, PutRefusesBadEntriesAndKeepsTheFile) {
+  const fs::path dir = scratch_dir("cache_put_bad");
+  CalibrationCache cache = CalibrationCache::open(dir / "cache.h5");
+  cache.put(sample_entry());
+  const std::string before = read_bytes(dir / "cache.h5");
+
+  CalibrationEntry mismatched = sample_entry(190e9, 0.3);
+  mismatched.key = calibration_key(mismatched.recipe, 0.3, 200e9, 0.3);
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { cache.put(mismatched); }), "does not match",
+                     "E=1.9e+11");
+  CalibrationEntry negative = sample_entry(190e9, 0.3);
+  negative.E_mu = -1.0;
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { cache.put(negative); }), "E_mu = -1");
+  CalibrationEntry no_particles = sample_entry(190e9, 0.3);
+  no_particles.n_particles = 0;
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { cache.put(no_particles); }), "n_particles");
+
+  EXPECT_EQ(read_bytes(dir / "cache.h5"), before);
+  EXPECT_EQ(listing(dir), std::vector<std::string>{"cache.h5"});
+}
+
+// Puts one good entry, damages it through the raw helpers, returns find()'s
+// message.
+std::string find_after(const std::string& test,
+                       const std::function<void(h5::File&, const std::string&)>& damage) {
+  const fs::path file = scratch_dir(test) / "cache.h5";
+  CalibrationCache cache = CalibrationCache::open(file);
+  CalibrationEntry e = sample_entry();
+  cache.put(e);
+  const std::string key = calibration_key(e.recipe, e.nu_mu, e.E_target, e.nu_target);
+  {
+    h5::File f = h5::File::open_rw(file);
+    damage(f, "/entries/" + key);
+    f.close();
+  }
+  return message_of<InputError>([&] { cache.find(key); });
+}
+
+TEST(CalibrationCache, FindRefusesCorruptOrMismatchedEntries) {
+  const std::string key = calibration_key(default_recipe(), 0.3, 200e9, 0.3);
+  std::string msg = find_after(
+      "cache_no_attr", [](h5::File& f, const std::string& g) { f.remove_attribute(g, "r_mu"); });
+  EXPECT_MESSAGE_HAS(msg, "cache.h5", "attribute r_mu of /entries/" + key, "missing");
+
+  msg = find_after("cache_attr_type",
+                   [](h5::File& f, const std::string& g) { f.write_attribute(g, "E_mu", "1e12"); });
+  EXPECT_MESSAGE_HAS(msg, "cache.h5", "attribute E_mu of /entries/" + key, "string type");
+
+  msg = find_after("cache_attr_value",
+                   [](h5::File& f, const std::string& g) { f.write_attribute(g, "nu", 0.7); });
+  EXPECT_MESSAGE_HAS(msg, "cache.h5", "entry " + key, "attribute nu = 0.7", "(-1, 0.5)");
+
+  msg = find_after("cache_attr_nan", [](h5::File& f, const std::string& g) {
+    f.write_attribute(g, "E_mu", std::numeric_limits<double>::quiet_NaN());
+  });
+  EXPECT_MESSAGE_HAS(msg, "entry " + key, "attribute E_mu");
+
+  // Fields that no longer give the group's key: a calibration for something else.
+  msg = find_after("cache_mismatch", [](h5::File& f, const std::string& g) {
+    f.write_attribute(g, "E_target", 190e9);
+  });
+  EXPECT_MESSAGE_HAS(msg, "entry " + key, "does not match", "E=1.9e+11");
+
+  msg = find_after("cache_key_attr", [](h5::File& f, const std::string& g) {
+    f.write_attribute(g, "key", "something else");
+  });
+  EXPECT_MESSAGE_HAS(msg, "entry " + key, "attribute key is 'something else'");
+
+  msg = find_after("cache_block", [](h5::File& f, const std::string& g) {
+    f.write_attribute(g, "block_size", std::span<const double>(std::vector<double>{1, 2}));
+  });
+  EXPECT_MESSAGE_HAS(msg, "attribute block_size of /entries/" + key, "shape (2)", "(3)");
+}
+
+TEST(CalibrationCache, RefusesFilesThatAreNotCaches) {
+  const fs::path dir = scratch_dir("cache_not_cache");
+  write_bytes(dir / "text.h5", "E_mu = 1e12\n");
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { CalibrationCache::open(dir / "text.h5"); }),
+                     "text.h5", "not an HDF5 file");
+  Packing p;
+  p.meta.version = "v";
+  write_packing(dir / "pack.h5", p);
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { CalibrationCache::open(dir / "pack.h5"); }),
+                     "pack.h5", "not a calibration cache");
+  // put() must not turn someone's packing into a cache.
+  CalibrationCache wrong = CalibrationCache::open(dir / "other.h5");
+  write_packing(dir / "other.h5", p);
+  EXPECT_THROW(wrong.put(sample_entry()), InputError);
+  EXPECT_FALSE(h5::File::open_read(dir / "other.h5").exists("/entries"));
+}
+
+TEST(CalibrationJson, HasTheKeysCalibrateJsonPromises) {
+  CalibrationEntry e = sample_entry();
+  e.key = calibration_key(e.recipe, e.nu_mu, e.E_target, e.nu_target);
+  const std::string json = to_json(e);
+  EXPECT_EQ(json.find('\n'), std::string::npos); // one line
+  EXPECT_EQ(json.front(), '{');
+  EXPECT_EQ(json.back(), '}');
+  for (const std::string& part :
+       {"\"key\":\"" + e.key + "\"", std::string("\"E_mu\":1.234e+12"),
+        std::string("\"r_mu\":0.5678"), std::string("\"nu_mu\":0.3"),
+        std::string("\"E\":2.002e+11"), std::string("\"nu\":0.298"),
+        std::string("\"E_spread\":1.5e+09"), std::string("\"nu_spread\":0.004"),
+        std::string("\"failure_strain\":null"), std::string("\"n_particles\":10123"),
+        std::string(
+            "\"recipe\":{\"name\":\"default\",\"radius_distribution\":\"uniform\","
+            "\"radius_spread\":0.2,\"coordination_target\":6,\"cooker_version\":\"0.1.0\"}"),
+        std::string("\"block_size\":[20,20,40]"),
+        std::string(R"("config":"E: 2e11\nnu: 0.3\nnote: \"quoted\" \\ back\tslash\u0001")")})
+    EXPECT_NE(json.find(part), std::string::npos) << "missing " << part << "\nin " << json;
+}
+
+TEST(CalibrationJson, ParsesAsJson) {
+  if (!python_available()) GTEST_SKIP() << "/usr/bin/python3 not available";
+  CalibrationEntry e = sample_entry();
+  e.key = calibration_key(e.recipe, e.nu_mu, e.E_target, e.nu_target);
+  const fs::path file = scratch_dir("cache_json") / "entry.json";
+  write_bytes(file, to_json(e));
+  const std::string check =
+      "/usr/bin/python3 -c \"import json,sys,math; d=json.load(open(sys.argv[1])); "
+      "assert d['E_mu']==1.234e12 and d['r_mu']==0.5678 and d['failure_strain'] is None; "
+      "assert d['recipe']['coordination_target']==6 and d['n_particles']==10123; "
+      "assert d['config'].endswith('slash\\x01') and d['key'].startswith('recipe=default')\" " +
+      file.string();
+  EXPECT_EQ(std::system(check.c_str()), 0) << check;
+}
+
+} // namespace
+} // namespace fdem
