@@ -3,6 +3,12 @@
 function(fdem_target_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local
                                            -Wno-unknown-pragmas)
+  # GCC 12 at -O3 reports std::string concatenation as overlapping memcpy
+  # (GCC bug 105329, a false positive inside libstdc++), so -Wrestrict cannot be
+  # an error there.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   if(FDEM_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
