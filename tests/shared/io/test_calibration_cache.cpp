@@ -10,9 +10,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cctype>
+#include <string_view>
+
 #include <cmath>
 #include <cstdlib>
-#include <regex>
 
 namespace fdem {
 namespace {
@@ -52,6 +55,16 @@ CalibrationEntry sample_entry(double E_target = 200e9, double nu_target = 0.3) {
   return e;
 }
 
+// YYYY-MM-DDTHH:MM:SSZ (no std::regex: GCC 12 warns inside it under sanitizers).
+bool is_iso_utc(const std::string& s) {
+  const std::string shape = "dddd-dd-ddTdd:dd:ddZ";
+  if (s.size() != shape.size()) return false;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (shape[i] == 'd' ? !std::isdigit(static_cast<unsigned char>(s[i])) : s[i] != shape[i])
+      return false;
+  return true;
+}
+
 TEST(CalibrationKey, IsDeterministicReadableAndGroupSafe) {
   const CalibrationRecipe r = default_recipe();
   const std::string key = calibration_key(r, 0.3, 200e9, 0.3);
@@ -59,7 +72,10 @@ TEST(CalibrationKey, IsDeterministicReadableAndGroupSafe) {
             "recipe=default,cooker=0.1.0,dist=uniform,spread=0.2,z=6,nu_mu=0.3,E=2e+11,nu=0.3");
   EXPECT_EQ(calibration_key(r, 0.3, 200e9, 0.3), key);
   EXPECT_EQ(key.rfind(recipe_key(r), 0), 0u); // the recipe part is a prefix
-  EXPECT_TRUE(std::regex_match(key, std::regex("[A-Za-z0-9.,=+_-]+")));
+  EXPECT_TRUE(std::all_of(key.begin(), key.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) ||
+           std::string_view(".,=+_-").find(c) != std::string_view::npos;
+  })) << key;
   // Exact: values that differ in the last bit give different keys.
   EXPECT_NE(calibration_key(r, 0.3, 200e9, 0.1 + 0.2), key);
   EXPECT_NE(calibration_key(r, 0.3, 190e9, 0.3), key);
@@ -144,8 +160,7 @@ TEST(CalibrationCache, PutFindKeysRoundTrip) {
   const auto k = again.find(kalthoff_key);
   ASSERT_TRUE(k.has_value());
   EXPECT_EQ(k->failure_strain, 1.2e-3);
-  EXPECT_TRUE(std::regex_match(k->created, std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ)")))
-      << k->created;
+  EXPECT_TRUE(is_iso_utc(k->created)) << k->created;
   EXPECT_FALSE(again.find("recipe=nothing").has_value());
   EXPECT_FALSE(again.find("../entries").has_value());
 }

@@ -12,7 +12,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <regex>
 #include <sstream>
 
 namespace fdem {
@@ -24,16 +23,35 @@ using namespace fdem::testing;
 // how many there were.
 int check_references(const fs::path& xdmf) {
   const std::string xml = read_bytes(xdmf);
-  const std::regex item(
-      R"re(<DataItem Dimensions="([0-9 ]+)" NumberType="(\w+)" Precision="(\d)" Format="HDF">([^<]+)</DataItem>)re");
+  // Hand-rolled scan instead of std::regex: GCC 12 warns inside <regex> under
+  // the sanitizer flags, which -Werror turns into a build failure.
+  struct Item {
+    std::string dims, number, precision, ref;
+  };
+  const auto attribute = [](const std::string& tag, const std::string& name) {
+    const std::string key = " " + name + "=\"";
+    const std::size_t at = tag.find(key);
+    if (at == std::string::npos) return std::string();
+    const std::size_t from = at + key.size();
+    return tag.substr(from, tag.find('"', from) - from);
+  };
+  std::vector<Item> items;
+  for (std::size_t at = xml.find("<DataItem "); at != std::string::npos;
+       at = xml.find("<DataItem ", at + 1)) {
+    const std::size_t tag_end = xml.find('>', at);
+    const std::string tag = xml.substr(at, tag_end - at);
+    if (attribute(tag, "Format") != "HDF") continue;
+    const std::size_t close = xml.find("</DataItem>", tag_end);
+    items.push_back({attribute(tag, "Dimensions"), attribute(tag, "NumberType"),
+                     attribute(tag, "Precision"), xml.substr(tag_end + 1, close - tag_end - 1)});
+  }
   int count = 0;
-  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), item); it != std::sregex_iterator();
-       ++it, ++count) {
-    const std::smatch& m = *it;
+  for (const Item& item : items) {
+    ++count;
     std::vector<Index> dims;
-    std::istringstream ds(m[1].str());
+    std::istringstream ds(item.dims);
     for (Index d; ds >> d;) dims.push_back(d);
-    const std::string ref = m[4].str();
+    const std::string& ref = item.ref;
     const std::size_t colon = ref.find(":/");
     EXPECT_NE(colon, std::string::npos) << ref;
     const fs::path file = xdmf.parent_path() / ref.substr(0, colon);
@@ -44,17 +62,17 @@ int check_references(const fs::path& xdmf) {
     if (!f.is_dataset(dataset)) continue;
     EXPECT_EQ(f.shape(dataset), dims) << ref;
     const h5::ElementType t = f.element_type(dataset);
-    const std::string number = m[2].str();
+    const std::string& number = item.number;
     if (number == "Float") {
       EXPECT_EQ(t.element_class, h5::ElementClass::floating) << ref;
-      EXPECT_EQ(m[3].str(), "8");
+      EXPECT_EQ(item.precision, "8");
     } else if (number == "Int") {
       EXPECT_EQ(t.element_class, h5::ElementClass::integer) << ref;
-      EXPECT_EQ(m[3].str(), "8");
+      EXPECT_EQ(item.precision, "8");
     } else {
       EXPECT_EQ(number, "UChar") << ref;
       EXPECT_EQ(t.bytes, 1u) << ref;
-      EXPECT_EQ(m[3].str(), "1");
+      EXPECT_EQ(item.precision, "1");
     }
   }
   return count;
