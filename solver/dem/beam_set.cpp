@@ -1,0 +1,67 @@
+#include "solver/dem/beam_set.hpp"
+
+#include "shared/util/error.hpp"
+
+#include <algorithm>
+#include <numeric>
+
+namespace fdem {
+
+Index BeamSet::num_broken() const {
+  return std::count(broken.begin(), broken.end(), std::uint8_t{1});
+}
+
+BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
+                   const Eigen::VectorXd& radius, const MatX2i& pairs,
+                   const BeamMaterial& material) {
+  const Index np = position.rows(), nb = pairs.rows();
+  // Validate the material once, even without beams, so a bad deck fails early.
+  make_beam_section(material, 1.0, 1.0, 1.0);
+  BeamSet set;
+  set.pairs = pairs;
+  set.section.resize(nb);
+  set.stiffness.resize(nb);
+  set.ends.resize(nb);
+  set.broken.assign(nb, 0);
+  set.contact_distance.resize(nb);
+  for (Index b = 0; b < nb; ++b) {
+    const Index i = pairs(b, 0), j = pairs(b, 1);
+    if (i < 0 || j < 0 || i >= np || j >= np)
+      throw_input("bond ", b, " = (", i, ", ", j, "): particle index out of range [0, ", np, ")");
+    if (i >= j) throw_input("bond ", b, " = (", i, ", ", j, "): pairs must have i < j");
+    const Vec3 xi = position.row(i).transpose(), xj = position.row(j).transpose();
+    const double length = (xj - xi).norm();
+    if (!(length > 0.0)) throw_input("bond ", b, " = (", i, ", ", j, "): the two centres coincide");
+    set.section[b] = make_beam_section(material, radius[i], radius[j], length);
+    set.stiffness[b] = beam_stiffness(set.section[b]);
+    set.ends[b] = bond_beam(xi, orientation[i], xj, orientation[j]);
+    set.contact_distance[b] = std::min(radius[i] + radius[j], length);
+  }
+  // Duplicates: sort a permutation by (i, j).
+  std::vector<Index> order(nb);
+  std::iota(order.begin(), order.end(), Index{0});
+  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+    return pairs(a, 0) != pairs(b, 0) ? pairs(a, 0) < pairs(b, 0) : pairs(a, 1) < pairs(b, 1);
+  });
+  for (Index k = 1; k < nb; ++k) {
+    const Index a = order[k - 1], b = order[k];
+    if (pairs(a, 0) == pairs(b, 0) && pairs(a, 1) == pairs(b, 1))
+      throw_input("bonds ", a, " and ", b, " both join particles (", pairs(b, 0), ", ", pairs(b, 1),
+                  "): each pair may be bonded once");
+  }
+  set.incidence_offset.assign(np + 1, 0);
+  for (Index b = 0; b < nb; ++b) {
+    ++set.incidence_offset[pairs(b, 0) + 1];
+    ++set.incidence_offset[pairs(b, 1) + 1];
+  }
+  for (Index p = 0; p < np; ++p) set.incidence_offset[p + 1] += set.incidence_offset[p];
+  set.incidence.resize(2 * nb);
+  std::vector<Index> fill(set.incidence_offset.begin(), set.incidence_offset.end() - 1);
+  for (Index b = 0; b < nb; ++b) {
+    set.incidence[fill[pairs(b, 0)]++] = 2 * b;
+    set.incidence[fill[pairs(b, 1)]++] = 2 * b + 1;
+  }
+  return set;
+}
+
+} // namespace fdem

@@ -1,0 +1,40 @@
+#pragma once
+// The cohesive beams of a DE domain: index pairs with, per beam, its section (eq. 10 data),
+// stiffness, bonding triads in the two DEs' body frames, and a broken flag. Beams keep the
+// order of the packing's /bonds/pairs, so a beam index is a row of that dataset.
+
+#include "shared/dem/beam_kernel.hpp"
+#include "shared/geometry/types.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace fdem {
+
+struct BeamSet {
+  MatX2i pairs;                         // (M,2), i < j
+  std::vector<BeamSection> section;     // l_μ, r_b, S, I, I_O, E_μ, G
+  std::vector<BeamStiffness> stiffness; // ES/l, 2EI/l, G I_O/l
+  std::vector<BeamEnds> ends;           // bonding triads, body frames
+  std::vector<std::uint8_t> broken;     // 1 once broken (never heals)
+  // Touch distance of the pair once its beam has broken: min(r_i + r_j, l_μ, l at break),
+  // so that breaking never puts the two spheres into an overlap (no energy is created).
+  Eigen::VectorXd contact_distance;
+  // Per particle p: incidence[incidence_offset[p] .. incidence_offset[p+1]) = 2b + side,
+  // side 0 if p = pairs(b,0), 1 if p = pairs(b,1), ascending b.
+  std::vector<Index> incidence_offset, incidence;
+
+  Index size() const { return pairs.rows(); }
+  Index num_broken() const;
+};
+
+// Bonds the pairs in the given configuration (their relaxed state). Throws InputError for
+// an index out of range, i ≥ j, a duplicate pair, coincident centres or a bad material,
+// naming the bond row.
+BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
+                   const Eigen::VectorXd& radius, const MatX2i& pairs,
+                   const BeamMaterial& material);
+
+} // namespace fdem
