@@ -1,1 +1,3 @@
-# bench_cooker lands with its issue
+# bench_cooker: timed cooks of the issue's reference parts (see the source's
+# header for options). Run from a Release build on an idle machine.
+fdem_add_program(bench_cooker SOURCES bench_cooker.cpp DEPS fdem_cooker)

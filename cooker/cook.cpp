@@ -1,0 +1,339 @@
+#include "cooker/cook.hpp"
+
+#include "cooker/cell_grid.hpp"
+#include "cooker/random.hpp"
+#include "cooker/relaxation.hpp"
+#include "cooker/shell_inside.hpp"
+#include "cooker/threads.hpp"
+#include "shared/util/error.hpp"
+#include "shared/util/version.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <numeric>
+#include <sstream>
+
+namespace fdem {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Lengths of the method, in mean radii.
+constexpr double skin_factor = 0.5;     // Verlet skin
+constexpr double max_step_factor = 0.1; // largest move per sweep
+constexpr double bulk_depth_factor = 4.0;
+// Bytes per sphere over the whole run (state, Verlet lists, bond candidates),
+// measured with /usr/bin/time at 10^6 spheres and rounded up.
+constexpr double bytes_per_sphere = 600.0;
+constexpr Index max_cells = 200'000'000;
+constexpr int seeding_attempts = 200;
+
+double physical_memory() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? double(pages) * double(page) : 0.0;
+}
+
+void report(const CookConfig& c, std::string_view phase, double fraction) {
+  if (c.progress) c.progress(phase, std::clamp(fraction, 0.0, 1.0));
+}
+
+} // namespace
+
+void validate(const CookConfig& c) {
+  c.radii.validate();
+  if (!(std::isfinite(c.volume_fraction) && c.volume_fraction >= 0.05 && c.volume_fraction <= 0.64))
+    throw_input("volume fraction ", c.volume_fraction,
+                " is out of range; allowed: 0.05 to 0.64 (random close packing)");
+  if (!c.bond_gap_factor &&
+      !(std::isfinite(c.coordination) && c.coordination >= 0.0 && c.coordination <= 12.0))
+    throw_input("coordination ", c.coordination, " is out of range; allowed: 0 to 12");
+  if (c.bond_gap_factor &&
+      !(std::isfinite(*c.bond_gap_factor) && *c.bond_gap_factor >= 0.0 && *c.bond_gap_factor < 1.0))
+    throw_input("bond gap factor ", *c.bond_gap_factor,
+                " is out of range; allowed: 0 <= epsilon < 1");
+  if (!(std::isfinite(c.overlap_tolerance) && c.overlap_tolerance >= 1e-4 &&
+        c.overlap_tolerance <= 0.1))
+    throw_input("overlap tolerance ", c.overlap_tolerance,
+                " is out of range; allowed: 1e-4 to 0.1");
+  if (c.max_sweeps < 1) throw_input("max sweeps ", c.max_sweeps, " must be >= 1");
+  if (c.max_particles < 1) throw_input("max particles ", c.max_particles, " must be >= 1");
+  if (!(std::isfinite(c.wall_layer_factor) && c.wall_layer_factor >= 0.0 &&
+        c.wall_layer_factor <= 2.0))
+    throw_input("wall layer factor ", c.wall_layer_factor, " is out of range; allowed: 0 to 2");
+}
+
+std::string config_text(const CookConfig& c) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "radius_distribution: " << to_string(c.radii.kind) << '\n'
+     << "radius_mean: " << c.radii.mean << '\n'
+     << "radius_spread: " << c.radii.spread << '\n';
+  if (c.radii.kind != RadiusKind::uniform)
+    os << "radius_truncation: " << c.radii.truncation << '\n';
+  os << "seed: " << c.seed << '\n' << "volume_fraction: " << c.volume_fraction << '\n';
+  if (c.bond_gap_factor)
+    os << "bond_gap_factor: " << *c.bond_gap_factor << '\n';
+  else
+    os << "coordination: " << c.coordination << '\n';
+  os << "overlap_tolerance: " << c.overlap_tolerance << '\n'
+     << "max_sweeps: " << c.max_sweeps << '\n'
+     << "quality_samples: " << c.quality_samples << '\n'
+     << "wall_layer_factor: " << c.wall_layer_factor << '\n'
+     << "cooker_version: " << version() << '\n';
+  return os.str();
+}
+
+CookResult cook(const Shell& shell, const CookConfig& config) {
+  const auto t_start = Clock::now();
+  validate(config);
+  // Each phase sizes its own team (threads.hpp), within the cores idle now.
+  const int threads = config.threads > 0 ? config.threads : -cooker::idle_cores();
+  CookResult result;
+
+  bool reoriented = false;
+  const cooker::ShellGeometry geometry(shell, "shell", &reoriented);
+  if (reoriented)
+    result.warnings.emplace_back("the shell was inside-out (negative volume); turned outward");
+
+  const RadiusDistribution& law = config.radii;
+  const double r_mean = law.mean_radius(), r_max = law.r_max();
+  const double mean_volume = law.mean_volume();
+
+  // Resource guard before any allocation that scales with the answer.
+  const double estimate = config.volume_fraction * geometry.volume() / mean_volume;
+  if (estimate > double(config.max_particles))
+    throw_input("the request needs about ", std::llround(estimate), " spheres (shell volume ",
+                geometry.volume(), " m^3, mean radius ", r_mean, " m); the limit is ",
+                config.max_particles, " (raise max_particles or the radius)");
+  const double memory = physical_memory();
+  if (memory > 0 && estimate * bytes_per_sphere > 0.8 * memory)
+    throw_input("the request needs about ", std::llround(estimate), " spheres, about ",
+                std::llround(estimate * bytes_per_sphere / 1e9), " GB; this machine has ",
+                std::llround(memory / 1e9), " GB");
+  const double skin = skin_factor * r_mean;
+  const double h = 2.0 * r_max + skin;
+  {
+    const Vec3 size = geometry.bbox().size();
+    double cells = 1.0;
+    for (int k = 0; k < 3; ++k) cells *= std::ceil(size[k] / h) + 2.0;
+    if (cells > double(max_cells))
+      throw_input("the shell's box spans about ", std::llround(cells), " cells of ", h,
+                  " m; the limit is ", max_cells, " (raise the radius)");
+  }
+  if (2.0 * law.r_min() > geometry.bbox().size().minCoeff())
+    throw_input("the shell (box ", geometry.bbox().size().transpose(),
+                " m) is too small for one sphere of radius ", law.r_min(), " m");
+
+  // (1) Grid.
+  auto t0 = Clock::now();
+  report(config, "grid", 0.0);
+  const cooker::ShellQuery query(geometry);
+  const cooker::CellGrid grid = cooker::build_cell_grid(query, h, r_max + skin, threads);
+  const double reach =
+      grid.band + std::sqrt(3.0) * grid.h; // every boundary-cell point is this close
+  std::vector<Index> open_cells;
+  Index inside_cells = 0;
+  for (Index c = 0; c < grid.num_cells(); ++c) {
+    if (grid.label[c] == cooker::CellLabel::outside) continue;
+    open_cells.push_back(c);
+    inside_cells += grid.label[c] == cooker::CellLabel::inside;
+  }
+  report(config, "grid", 1.0);
+  result.seconds.grid = since(t0);
+
+  // (2) How many spheres: the volume at depth ≥ κ r̄, from 8 stratified points
+  // per boundary cell, filled at the target bulk fraction.
+  t0 = Clock::now();
+  const double cell_volume = h * h * h;
+  double effective_volume = double(inside_cells) * cell_volume;
+  {
+    const double layer = config.wall_layer_factor * r_mean;
+    std::vector<double> part(open_cells.size(), 0.0);
+#pragma omp parallel for schedule(dynamic, 64)                                                     \
+    num_threads(cooker::threads_for(Index(open_cells.size()), threads, 2000))
+    for (std::size_t k = 0; k < open_cells.size(); ++k) {
+      const Index c = open_cells[k];
+      if (grid.label[c] != cooker::CellLabel::boundary) continue;
+      cooker::Rng rng(config.seed, cooker::stream(cooker::Stream::cell_volume, c));
+      int deep = 0;
+      for (int s = 0; s < 8; ++s) {
+        const Vec3 jitter((s & 1) + rng.uniform(), ((s >> 1) & 1) + rng.uniform(),
+                          ((s >> 2) & 1) + rng.uniform());
+        const Vec3 p = grid.centre(c) + grid.h * (0.5 * jitter - Vec3::Constant(0.5));
+        const auto cl = query.closest(p, reach);
+        if (cl.found && cl.inside && cl.distance >= layer) ++deep;
+      }
+      part[k] = cell_volume * deep / 8.0;
+    }
+    for (double v : part) effective_volume += v;
+  }
+  const auto n =
+      static_cast<Index>(std::llround(config.volume_fraction * effective_volume / mean_volume));
+  if (n < 1)
+    throw_input("the shell (volume ", geometry.volume(),
+                " m^3) is too small for one sphere of mean radius ", r_mean,
+                " m at volume fraction ", config.volume_fraction);
+
+  // Seeding: sphere i draws its radius and position from its own stream, so
+  // the result is independent of threads; a radius that finds no room after
+  // many tries (thin walls) is redrawn, and the redraws are reported.
+  MatX3d position(n, 3);
+  Eigen::VectorXd radius(n);
+  std::vector<Index> redraws(n, 0);
+#pragma omp parallel for schedule(dynamic, 256) num_threads(cooker::threads_for(n, threads, 5000))
+  for (Index i = 0; i < n; ++i) {
+    cooker::Rng rng(config.seed, cooker::stream(cooker::Stream::seeding, i));
+    for (;;) {
+      const double ri = law.sample(rng);
+      bool placed = false;
+      for (int attempt = 0; attempt < seeding_attempts && !placed; ++attempt) {
+        const Index c = open_cells[rng.below(open_cells.size())];
+        const Vec3 p =
+            grid.centre(c) +
+            grid.h * Vec3(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
+        if (grid.label[c] == cooker::CellLabel::boundary) {
+          const auto cl = query.closest(p, reach);
+          if (!cl.found || !cl.inside || cl.distance < ri) continue;
+        }
+        position.row(i) = p.transpose();
+        radius[i] = ri;
+        placed = true;
+      }
+      if (placed) break;
+      if (++redraws[i] > 20) break;
+    }
+  }
+  const Index total_redraws = std::accumulate(redraws.begin(), redraws.end(), Index{0});
+  if (std::any_of(redraws.begin(), redraws.end(), [](Index k) { return k > 20; }))
+    throw_input("the shell is too thin for spheres of ", to_string(law),
+                ": no room found for a sphere after ", 20 * seeding_attempts,
+                " tries (lower the radius)");
+  report(config, "seeding", 1.0);
+  result.seconds.seeding = since(t0);
+
+  // (3) Relaxation.
+  t0 = Clock::now();
+  cooker::RelaxSettings rs;
+  rs.overlap_tolerance = config.overlap_tolerance;
+  rs.max_sweeps = config.max_sweeps;
+  rs.skin = skin;
+  rs.max_step = max_step_factor * r_mean;
+  rs.threads = threads;
+  double first_overlap = -1.0;
+  rs.progress = [&](int, double ov) {
+    if (first_overlap < 0) first_overlap = std::max(ov, 2.0 * config.overlap_tolerance);
+    report(config, "relaxation",
+           std::log(first_overlap / std::max(ov, config.overlap_tolerance)) /
+               std::log(first_overlap / config.overlap_tolerance));
+  };
+  const cooker::RelaxStats relax = cooker::relax_packing(position, radius, grid, geometry, rs);
+  result.relaxation = relax;
+  if (!relax.converged)
+    throw_runtime("relaxation did not converge in ", relax.sweeps, " sweeps: largest overlap ",
+                  100.0 * std::max(relax.max_overlap, relax.max_wall_overlap), "% of r, allowed ",
+                  100.0 * config.overlap_tolerance,
+                  "% (lower the volume fraction or raise max_sweeps)");
+  report(config, "relaxation", 1.0);
+
+  // Cell order, for locality in every later use of the file.
+  {
+    std::vector<Index> cell(n), order(n);
+    for (Index i = 0; i < n; ++i) cell[i] = grid.cell_of(position.row(i).transpose());
+    std::iota(order.begin(), order.end(), Index{0});
+    std::stable_sort(order.begin(), order.end(),
+                     [&](Index a, Index b) { return cell[a] < cell[b]; });
+    MatX3d p2(n, 3);
+    Eigen::VectorXd r2(n);
+    for (Index k = 0; k < n; ++k) {
+      p2.row(k) = position.row(order[k]);
+      r2[k] = radius[order[k]];
+    }
+    position.swap(p2);
+    radius.swap(r2);
+  }
+
+  // Depth below the wall (exact to bulk depth) and the ray-vote inside check.
+  const double bulk_depth = bulk_depth_factor * r_mean;
+  std::vector<double> depth(n, std::numeric_limits<double>::infinity());
+  std::vector<std::uint8_t> outside(n, 0);
+#pragma omp parallel for schedule(dynamic, 256) num_threads(cooker::threads_for(n, threads, 5000))
+  for (Index i = 0; i < n; ++i) {
+    const Vec3 p = position.row(i).transpose();
+    const Index c = grid.cell_of(p);
+    const auto cl = query.closest(p, std::max(bulk_depth, reach));
+    if (cl.found) depth[i] = cl.inside ? cl.distance : -cl.distance;
+    if (grid.label[c] != cooker::CellLabel::inside) outside[i] = query.inside(p) ? 0 : 1;
+  }
+  result.seconds.relaxation = since(t0);
+
+  // (4) Bonds.
+  t0 = Clock::now();
+  report(config, "bonding", 0.0);
+  Bonding bonds =
+      bond_neighbours(position, radius, config.coordination, config.bond_gap_factor, threads);
+  report(config, "bonding", 1.0);
+  result.seconds.bonding = since(t0);
+
+  // Spheres touching the shell, by the bond rule against the sphere's mirror
+  // image in the wall: gap 2(d − r) ≤ ε · 2r.
+  std::vector<std::uint8_t> on_boundary(n, 0);
+  const double touch = std::max(bonds.gap_factor, config.overlap_tolerance);
+  for (Index i = 0; i < n; ++i) on_boundary[i] = depth[i] - radius[i] <= touch * radius[i] ? 1 : 0;
+
+  // (5) Quality.
+  t0 = Clock::now();
+  report(config, "quality", 0.0);
+  cooker::QualityInput qi;
+  qi.position = &position;
+  qi.radius = &radius;
+  qi.pairs = &bonds.pairs;
+  qi.depth = &depth;
+  qi.outside = &outside;
+  qi.on_boundary = &on_boundary;
+  qi.radii = &law;
+  qi.gap_factor = bonds.gap_factor;
+  qi.overlap_tolerance = config.overlap_tolerance;
+  qi.bulk_depth = bulk_depth;
+  qi.samples = config.quality_samples >= 0 ? config.quality_samples
+                                           : std::clamp<Index>(4 * n, 50'000, 400'000);
+  qi.seed = config.seed;
+  qi.threads = threads;
+  result.quality = cooker::measure_quality(qi, query, grid);
+  result.quality.sweeps = relax.sweeps;
+  result.quality.radius_redraws = total_redraws;
+  report(config, "quality", 1.0);
+  result.seconds.quality = since(t0);
+  if (result.quality.outside > 0)
+    throw_runtime(result.quality.outside,
+                  " sphere centres ended outside the shell (a bug; please report)");
+
+  Packing& pk = result.packing;
+  pk.position = std::move(position);
+  pk.radius = std::move(radius);
+  pk.on_boundary = std::move(on_boundary);
+  pk.pairs = std::move(bonds.pairs);
+  pk.shell.vertices = geometry.vertices();
+  pk.shell.triangles = geometry.triangles();
+  pk.meta.seed = config.seed;
+  pk.meta.radius_mean = law.mean;
+  pk.meta.radius_spread = law.spread;
+  pk.meta.volume_fraction = result.quality.volume_fraction_overall;
+  pk.meta.coordination_mean = result.quality.coordination_mean;
+  pk.meta.version = version();
+  pk.meta.config = config_text(config);
+  pk.meta.quality = result.quality.attributes();
+  result.seconds.total = since(t_start);
+  return result;
+}
+
+} // namespace fdem
