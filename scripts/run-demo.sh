@@ -8,6 +8,6 @@ scripts/install-deps.sh
 cmake --preset release >/dev/null
 cmake --build --preset release
 mkdir -p out/demo
-build/release/bin/cooker --shell data/shells/bracket.stl --radius-mean 1.5e-3 \
+build/release/bin/cooker --shell data/shells/bracket.stl --radius-mean 0.6e-3 \
   --radius-spread 0.25 --seed 1 -o out/demo/bracket.h5 "$@"
 echo "demo: wrote out/demo/bracket.h5 and out/demo/bracket.xdmf"
