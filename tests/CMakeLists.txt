@@ -1,3 +1,4 @@
 add_subdirectory(shared)
 add_subdirectory(cooker)
 add_subdirectory(solver)
+add_subdirectory(calibrate)

@@ -1,0 +1,324 @@
+#include "calibrate/calibrate.hpp"
+
+#include "calibrate/failure_fit.hpp"
+#include "calibrate/micro_fit.hpp"
+#include "calibrate/range_scan_cache.hpp"
+#include "calibrate/verification.hpp"
+#include "shared/config/cli.hpp"
+#include "shared/io/calibration_cache.hpp"
+#include "shared/util/error.hpp"
+#include "shared/util/log.hpp"
+#include "shared/util/main_guard.hpp"
+#include "shared/util/version.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <numeric>
+#include <ostream>
+#include <sstream>
+
+namespace fdem::calibration {
+
+void CalibrateOptions::declare(Section<CalibrateOptions>& s) {
+  using O = CalibrateOptions;
+  s.real("E", &O::E, 0.0, Range::non_negative(),
+         "target macroscopic Young's modulus [Pa] (needed to calibrate)");
+  s.real("nu", &O::nu, -1.0, Range::right_open(-1.0, 0.5),
+         "target macroscopic Poisson ratio (needed to calibrate; -1: not given)");
+  s.real("nu_mu", &O::nu_mu, 0.3, Range::open(-1.0, 0.5), "beam Poisson ratio nu_mu");
+  s.choice("recipe", &O::recipe, "default", recipe_names(),
+           "packing recipe: default (uniform radii +-25 %, coordination 6.2), narrow (+-10 %), "
+           "lognormal (25 % c.v.)");
+  s.string("cache", &O::cache, "data/calibrations.h5", "calibration cache file (HDF5)")
+      .metavar("file");
+  s.boolean("json", &O::json, false, "print the entry as one JSON object on stdout");
+  s.boolean("list", &O::list, false, "list the keys in the cache and exit");
+  s.string("show", &O::show, "", "print the cache entry KEY and exit").metavar("KEY");
+  s.boolean("force", &O::force, false, "recalibrate even if the cache has the entry");
+  s.boolean("verify", &O::verify, false,
+            "check the entry by explicit dynamics: quasi-static tension and wave speed");
+  s.integer("particles", &O::particles, 10'000, Range::closed(200, 2e6),
+            "spheres per reference block");
+  s.integer("seeds", &O::seeds, 4, Range::closed(1, 64),
+            "reference blocks (packing seeds) averaged by the fit");
+  s.integer("seed", &O::seed, 1, Range::non_negative(), "first packing seed");
+  s.real("aspect", &O::aspect, 2.0, Range::closed(1.0, 10.0),
+         "reference block length / cross-section edge");
+  s.real("r_mu_min", &O::r_mu_min, 0.1, Range::open(0.0, 2.0),
+         "smallest r_mu scanned (lower reaches higher nu, at a higher solve cost)");
+  s.real("r_mu_max", &O::r_mu_max, 1.0, Range::left_open(0.0, 2.0), "largest r_mu scanned");
+  s.integer("scan_points", &O::scan_points, 5, Range::closed(3, 100),
+            "r_mu values of the reachable-nu scan (log-spaced)");
+  s.real("nu_tolerance", &O::nu_tolerance, 1e-5, Range::left_open(0.0, 0.01),
+         "stop the fit when |mean nu - target| is below this");
+  s.integer("max_evaluations", &O::max_evaluations, 40, Range::closed(3, 1000),
+            "NLopt evaluations of the fit (one solve per seed each)");
+  s.choice("solver", &O::solver, "cg", {"cg", "cholesky"},
+           "linear solver of the static test: cg (Jacobi-preconditioned, warm-started) or "
+           "cholesky (Eigen SimplicialLDLT; small blocks)");
+  s.real("end_slab", &O::end_slab, 1.0, Range::positive(),
+         "end slabs driven axially, thickness in mean radii");
+  s.real("central_fraction", &O::central_fraction, 0.5, Range::left_open(0.0, 1.0),
+         "part of the length whose displacements give the strain");
+  s.real("lateral_margin", &O::lateral_margin, 0.0, Range::non_negative(),
+         "excluded from the strain fit near the lateral faces, in mean radii");
+  s.real("strength", &O::strength, 0.0, Range::non_negative(),
+         "target macroscopic tensile strength [Pa]: calibrates the beam failure strain (0: no)");
+  s.integer("strength_particles", &O::strength_particles, 3000, Range::closed(200, 2e6),
+            "spheres per block of the failure calibration");
+  s.integer("strength_max_breaks", &O::strength_max_breaks, 4000, Range::closed(1, 1e7),
+            "beams broken at most per block by the failure calibration");
+  s.integer("verify_particles", &O::verify_particles, 0, Range::closed(0, 2e6),
+            "spheres of the verification blocks (0: as --particles)");
+  s.real("verify_density", &O::verify_density, 7800.0, Range::positive(),
+         "macroscopic density of the verification's wave test [kg/m^3]");
+  s.integer("threads", &O::threads, 0, Range::closed(0, 1024),
+            "OpenMP threads (0: default); never changes the result");
+}
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void print_entry(std::ostream& out, const CalibrationEntry& e) {
+  out << "key:              " << e.key << '\n'
+      << "recipe:           " << e.recipe.name << " (" << e.recipe.radius_distribution
+      << " radii, spread " << e.recipe.radius_spread << ", coordination "
+      << e.recipe.coordination_target << ", cooker " << e.recipe.cooker_version << ")\n"
+      << "target:           E = " << e.E_target << " Pa, nu = " << e.nu_target << '\n'
+      << "micro parameters: E_mu = " << e.E_mu << " Pa, r_mu = " << e.r_mu
+      << ", nu_mu = " << e.nu_mu << '\n'
+      << "achieved:         E = " << e.E << " Pa (spread " << e.E_spread << "), nu = " << e.nu
+      << " (spread " << e.nu_spread << ")\n"
+      << "failure strain:   ";
+  if (std::isnan(e.failure_strain))
+    out << "not calibrated\n";
+  else
+    out << e.failure_strain << " (target strength " << e.tensile_strength_target << " Pa)\n";
+  out << "reference blocks: " << e.n_seeds << " x " << e.n_particles << " spheres, "
+      << e.block_size.x() << " x " << e.block_size.y() << " x " << e.block_size.z()
+      << " mean radii\n"
+      << "calibrated:       " << e.created << " by fdem " << e.version << '\n';
+}
+
+void print_verification(std::ostream& out, const VerifyResult& v, const CalibrationEntry& e) {
+  out << "verification (explicit dynamics, new seeds):\n"
+      << "  quasi-static tension, " << v.tension_particles << " spheres, " << v.tension_steps
+      << " steps: E = " << v.young << " Pa (" << 100.0 * v.young_error << " % from " << e.E
+      << "), nu = " << v.poisson << " (" << v.poisson_error << " from " << e.nu
+      << "): " << (v.tension_pass ? "pass" : "FAIL") << " (allowed 3 %, 0.02)\n"
+      << "  wave in a bar, " << v.bar_particles << " spheres, " << v.wave_steps
+      << " steps: c = " << v.wave_speed << " m/s, sqrt(E/rho) = " << v.wave_speed_expected
+      << " m/s (" << 100.0 * v.wave_error << " %): " << (v.wave_pass ? "pass" : "FAIL")
+      << " (allowed 5 %)\n";
+}
+
+VerifyResult run_verification(const CalibrateOptions& o, const CalibrationEntry& e) {
+  VerifyOptions vo;
+  vo.particles = o.verify_particles > 0 ? o.verify_particles : o.particles;
+  vo.seed = static_cast<std::uint64_t>(o.seed) + 1000;
+  vo.density = o.verify_density;
+  vo.aspect = o.aspect;
+  vo.threads = static_cast<int>(o.threads);
+  log::info("verifying by explicit dynamics on new packings (seeds ", vo.seed, ", ", vo.seed + 1,
+            ")");
+  return verify_calibration(e, vo);
+}
+
+} // namespace
+
+int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
+                  std::ostream& out) {
+  if (o.threads > 0) omp_set_num_threads(static_cast<int>(o.threads));
+  CalibrationCache cache = CalibrationCache::open(o.cache);
+
+  if (o.list) {
+    for (const std::string& key : cache.keys()) out << key << '\n';
+    return exit_ok;
+  }
+  if (!o.show.empty()) {
+    const std::optional<CalibrationEntry> e = cache.find(o.show);
+    if (!e) throw_input(o.cache, ": no entry '", o.show, "' (calibrate --list shows the keys)");
+    if (o.json)
+      out << to_json(*e) << '\n';
+    else
+      print_entry(out, *e);
+    return exit_ok;
+  }
+  if (!(o.E > 0.0) || o.nu <= -1.0)
+    throw_input("calibrate: give the target --E (Pa) and --nu, or --list, or --show KEY");
+  if (!(o.r_mu_max > o.r_mu_min))
+    throw_input("--r-mu-min ", o.r_mu_min, " must be below --r-mu-max ", o.r_mu_max);
+
+  const CalibrationRecipe recipe = recipe_by_name(o.recipe);
+  const std::string key = calibration_key(recipe, o.nu_mu, o.E, o.nu);
+  const auto t_start = std::chrono::steady_clock::now();
+
+  if (!o.force) {
+    if (const std::optional<CalibrationEntry> e = cache.find(key)) {
+      log::info("found in ", o.cache, ": ", key);
+      const bool strength_ok = !(o.strength > 0.0) || (!std::isnan(e->failure_strain) &&
+                                                       e->tensile_strength_target == o.strength);
+      if (strength_ok) {
+        if (o.json)
+          out << to_json(*e) << '\n';
+        else
+          print_entry(out, *e);
+        if (o.verify) {
+          const VerifyResult v = run_verification(o, *e);
+          if (!o.json) print_verification(out, v, *e);
+          if (!v.pass()) throw_runtime("verification failed");
+        }
+        return exit_ok;
+      }
+      log::info("the cached entry has no failure strain for --strength ", o.strength,
+                ": recalibrating");
+    }
+  }
+
+  BlockOptions block;
+  block.particles = o.particles;
+  block.aspect = o.aspect;
+  block.threads = static_cast<int>(o.threads);
+  TensionTestOptions test;
+  test.solver = linear_solver_from_string(o.solver);
+  test.end_slab = o.end_slab;
+  test.central_fraction = o.central_fraction;
+  test.lateral_margin = o.lateral_margin;
+  ScanOptions scan_options;
+  scan_options.r_mu_min = o.r_mu_min;
+  scan_options.r_mu_max = o.r_mu_max;
+  scan_options.points = static_cast<int>(o.scan_points);
+  FitOptions fit_options;
+  fit_options.nu_tolerance = o.nu_tolerance;
+  fit_options.max_evaluations = static_cast<int>(o.max_evaluations);
+  block.validate();
+  test.validate();
+  scan_options.validate();
+  fit_options.validate();
+
+  // Out of reach? Decided from the cached scan before any packing.
+  const std::string scan_key =
+      range_scan_key(recipe, o.nu_mu, block, static_cast<std::uint64_t>(o.seed),
+                     static_cast<int>(o.seeds), scan_options, test);
+  std::optional<NuRangeScan> scan = find_range_scan(o.cache, scan_key);
+  if (scan) {
+    log::info("reachable nu range of recipe '", recipe.name, "' (cached): ", describe_range(*scan));
+    check_reachable(*scan, o.nu, recipe.name);
+  }
+
+  std::vector<std::uint64_t> seeds(static_cast<std::size_t>(o.seeds));
+  std::iota(seeds.begin(), seeds.end(), static_cast<std::uint64_t>(o.seed));
+  auto t0 = std::chrono::steady_clock::now();
+  ReferenceEnsemble ensemble = ReferenceEnsemble::pack(recipe, block, test, o.nu_mu, seeds);
+  const double pack_seconds = seconds_since(t0);
+  double cook_seconds = 0.0, assembly_seconds = 0.0;
+  Index dropped = 0;
+  for (std::size_t k = 0; k < ensemble.size(); ++k) {
+    cook_seconds += ensemble.member(k).cook_seconds;
+    assembly_seconds += ensemble.member(k).assembly_seconds;
+    dropped += ensemble.member(k).test->num_dropped();
+  }
+  log::info(ensemble.size(), " reference blocks of ", ensemble.mean_particles(),
+            " spheres (mean), ", dropped, " spheres outside the bonded cluster in all; packed in ",
+            cook_seconds, " s, assembled in ", assembly_seconds, " s");
+
+  t0 = std::chrono::steady_clock::now();
+  double scan_seconds = 0.0;
+  if (!scan) {
+    scan = scan_nu_range(ensemble, scan_options);
+    scan_seconds = seconds_since(t0);
+    put_range_scan(o.cache, scan_key, *scan);
+    log::info("reachable nu range of recipe '", recipe.name, "': ", describe_range(*scan), " (",
+              scan_seconds, " s; cached)");
+    check_reachable(*scan, o.nu, recipe.name);
+  }
+
+  t0 = std::chrono::steady_clock::now();
+  const FitResult fit = fit_micro_parameters(ensemble, *scan, o.E, o.nu, fit_options);
+  const double fit_seconds = seconds_since(t0);
+  log::info("fit: r_mu = ", fit.r_mu, ", E_mu = ", fit.E_mu, " Pa after ", fit.evaluations,
+            " NLopt evaluations (", fit_seconds, " s)");
+
+  CalibrationEntry entry;
+  entry.recipe = recipe;
+  entry.nu_mu = o.nu_mu;
+  entry.E_target = o.E;
+  entry.nu_target = o.nu;
+  entry.E_mu = fit.E_mu;
+  entry.r_mu = fit.r_mu;
+  entry.E = fit.achieved.young_mean;
+  entry.nu = fit.achieved.poisson_mean;
+  entry.E_spread = fit.achieved.young_spread;
+  entry.nu_spread = fit.achieved.poisson_spread;
+  entry.n_particles = ensemble.mean_particles();
+  entry.n_seeds = static_cast<Index>(ensemble.size());
+  entry.block_size = ensemble.mean_block_size_in_radii();
+  entry.version = version();
+
+  double strength_seconds = 0.0;
+  std::ostringstream strength_text;
+  if (o.strength > 0.0) {
+    t0 = std::chrono::steady_clock::now();
+    BlockOptions sb = block;
+    sb.particles = o.strength_particles;
+    ReferenceEnsemble weak = ReferenceEnsemble::pack(recipe, sb, test, o.nu_mu, seeds);
+    StrengthOptions so;
+    so.max_breaks = o.strength_max_breaks;
+    const StrengthResult s = fit_failure_strain(weak, fit.E_mu, fit.r_mu, o.strength, so);
+    strength_seconds = seconds_since(t0);
+    entry.failure_strain = s.failure_strain;
+    entry.tensile_strength_target = o.strength;
+    strength_text << "failure_strain_blocks: " << weak.size() << " x " << weak.mean_particles()
+                  << " spheres\nstrength_spread: " << s.strength_spread << '\n';
+    log::info("failure strain ", s.failure_strain, " for a tensile strength of ", o.strength,
+              " Pa (seed spread ", s.strength_spread, " Pa, ", strength_seconds, " s)");
+  }
+
+  std::ostringstream config;
+  config << resolved_config << "scan_seconds: " << scan_seconds
+         << "\nfit_evaluations: " << fit.evaluations << '\n'
+         << strength_text.str();
+  entry.config = config.str();
+  cache.put(entry);
+  const std::optional<CalibrationEntry> stored = cache.find(key);
+  FDEM_ASSERT(stored.has_value());
+  log::info("stored in ", o.cache, " (", seconds_since(t_start), " s in all: packing ",
+            pack_seconds, " s, scan ", scan_seconds, " s, fit ", fit_seconds, " s, failure ",
+            strength_seconds, " s; ", ensemble.solves(), " static solves)");
+
+  if (o.json)
+    out << to_json(*stored) << '\n';
+  else
+    print_entry(out, *stored);
+  if (o.verify) {
+    const VerifyResult v = run_verification(o, *stored);
+    if (!o.json) print_verification(out, v, *stored);
+    if (!v.pass()) throw_runtime("verification failed");
+  }
+  return exit_ok;
+}
+
+int calibrate_main(int argc, char** argv) {
+  return run_main("calibrate", argc, argv, [](int ac, char** av) {
+    CalibrateOptions opt;
+    CommandLine cli("calibrate",
+                    "fit the beam micro parameters E_mu, r_mu to a target E, nu on packed "
+                    "reference blocks; keep a calibration cache");
+    cli.options(opt);
+    if (!cli.parse(ac, av)) return exit_ok;
+    std::ostringstream resolved;
+    for (const std::string& line : cli.echo()) {
+      log::info(line);
+      resolved << line << '\n';
+    }
+    return run_calibrate(opt, resolved.str(), std::cout);
+  });
+}
+
+} // namespace fdem::calibration

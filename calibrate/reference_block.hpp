@@ -1,0 +1,47 @@
+#pragma once
+// The calibration's reference block (issue 6, paper sec. 3: "a simple geometric reference
+// shape"): a box of square cross-section and aspect ratio `aspect` along z, packed by the
+// cooker with a named packing recipe. The recipe is what the cache key names (radius
+// distribution and spread, target coordination, cooker version); everything else here
+// (size, seed, absolute radius) only changes a statistically equivalent packing.
+
+#include "shared/io/calibration_cache.hpp"
+#include "shared/io/packing.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace fdem::calibration {
+
+// The built-in recipes: "default" (uniform radii ±25 %, coordination 6.2), "narrow"
+// (uniform ±10 %, 6.2), "lognormal" (log-normal, 25 % coefficient of variation, 6.2), each
+// with the current cooker version. InputError naming the known ones.
+CalibrationRecipe recipe_by_name(const std::string& name);
+std::vector<std::string> recipe_names();
+
+struct BlockOptions {
+  Index particles = 10'000;  // aimed at; the cooker's count is within a few % of it
+  double aspect = 2.0;       // length along z / edge of the square cross-section
+  double radius_mean = 1e-3; // m; results are scale-free, this only fixes the units
+  double volume_fraction = 0.62;
+  int threads = 0; // cooker threads (≤ 0: OpenMP default); never changes the packing
+
+  void validate() const;
+};
+
+struct ReferenceBlock {
+  Packing packing;
+  Box3 box; // the packed box
+  double cook_seconds = 0.0;
+};
+
+// Packs the block for one seed. InputError for a bad recipe or options, RuntimeError if the
+// cooker fails.
+ReferenceBlock pack_reference_block(const CalibrationRecipe& recipe, const BlockOptions& options,
+                                    std::uint64_t seed);
+
+// The block's edges for `options` (before packing).
+Vec3 block_edges(const CalibrationRecipe& recipe, const BlockOptions& options);
+
+} // namespace fdem::calibration

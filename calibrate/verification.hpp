@@ -1,0 +1,55 @@
+#pragma once
+// `calibrate --verify` (issue 6): the calibrated micro parameters checked by the explicit
+// DEM solver (solver/dem/dem_model.hpp), on packings the fit never saw (new seeds).
+//
+// 1. QUASI-STATIC TENSION. The reference block with the static test's conditions (end slabs
+//    driven axially, frictionless; the statically determinate lateral support), loaded by a
+//    smooth ramp of the end displacements and held, with Cundall local damping, until the
+//    kinetic energy has decayed; E and ν from the reaction and the affine fit of the central
+//    displacements, exactly as the static test measures them. Pass: |E − E_cal|/E_cal ≤ 3 %,
+//    |ν − ν_cal| ≤ 0.02.
+// 2. LONGITUDINAL WAVE. A bar (the block's section, 3 times its length) packed with the recipe,
+//    DE density set so that the bar has the mass ρ V of its shell (DESIGN.md §2, automatic
+//    density), one end driven at a constant small velocity from rest, no damping. The front
+//    passes two stations at 30 % and 70 % of the length; its arrival is the time the mean
+//    axial velocity of the spheres in a thin slice reaches half the driven velocity, and the
+//    speed is their distance over the arrival difference. Long-wavelength bar theory gives
+//    √(E/ρ); pass within 5 %.
+
+#include "shared/io/calibration_cache.hpp"
+
+#include <cstdint>
+
+namespace fdem::calibration {
+
+struct VerifyOptions {
+  Index particles = 10'000; // tension block
+  // The bar has the tension block's cross-section and `bar_length_factor` times its length,
+  // so its surface layer weighs as in the calibration (a thinner bar is softer: the softer,
+  // less coordinated layer along the walls takes a larger share of the section).
+  double bar_length_factor = 3.0;
+  std::uint64_t seed = 1000; // new seeds: seed (block), seed + 1 (bar)
+  double density = 7800.0;   // macroscopic ρ (kg/m³)
+  double aspect = 2.0;
+  double local_damping = 0.7;
+  double strain = 1e-4;
+  int threads = 0;
+  void validate() const;
+};
+
+struct VerifyResult {
+  double young = 0.0, poisson = 0.0; // dynamic quasi-static
+  double young_error = 0.0;          // relative to the entry's E
+  double poisson_error = 0.0;        // absolute
+  double kinetic_ratio = 0.0;        // kinetic / elastic energy at the measurement
+  Index tension_particles = 0, tension_steps = 0;
+  double wave_speed = 0.0, wave_speed_expected = 0.0, wave_error = 0.0;
+  Index bar_particles = 0, wave_steps = 0;
+  double seconds = 0.0;
+  bool tension_pass = false, wave_pass = false;
+  bool pass() const { return tension_pass && wave_pass; }
+};
+
+VerifyResult verify_calibration(const CalibrationEntry& entry, const VerifyOptions& options);
+
+} // namespace fdem::calibration
