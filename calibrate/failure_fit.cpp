@@ -88,7 +88,7 @@ StrengthResult fit_failure_strain(ReferenceEnsemble& ensemble, double E_mu, doub
   StrengthResult out;
   out.seeds.resize(ensemble.size());
   std::vector<std::exception_ptr> errors(ensemble.size());
-  ensemble.set_cg_tolerance(1e-7);
+  ensemble.set_cg_tolerance(1e-6);
   Progress bar("failure calibration (sequentially linear)", Index(ensemble.size()));
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::size_t k = 0; k < ensemble.size(); ++k) {

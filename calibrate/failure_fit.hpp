@@ -25,8 +25,11 @@
 namespace fdem::calibration {
 
 struct StrengthOptions {
-  Index max_breaks = 4000;    // per seed
-  double stop_fraction = 0.7; // stop once σ has fallen below this fraction of the peak
+  Index max_breaks = 4000; // per seed
+  // Stop once σ has fallen below this fraction of the peak: the SLA sequence is a sawtooth
+  // whose early drops can exceed 20 % before a higher peak (measured: a stop at 0.8 ended one
+  // seed after 10 breaks at a peak found after 1; run on, its peak came after 46).
+  double stop_fraction = 0.5;
   void validate() const;
 };
 

@@ -474,6 +474,21 @@ void TensionTest::remove_beam(Index i, Index j, const UnitBeamTangents& tangents
         }
 }
 
+std::vector<std::uint8_t> largest_bonded_cluster(Index num_particles, const MatX2i& pairs) {
+  std::vector<Index> parent(static_cast<std::size_t>(num_particles));
+  std::iota(parent.begin(), parent.end(), Index(0));
+  for (Index b = 0; b < pairs.rows(); ++b) {
+    const Index ri = find_root(parent, pairs(b, 0)), rj = find_root(parent, pairs(b, 1));
+    if (ri != rj) parent[std::max(ri, rj)] = std::min(ri, rj);
+  }
+  std::vector<Index> size(static_cast<std::size_t>(num_particles), 0);
+  for (Index p = 0; p < num_particles; ++p) ++size[find_root(parent, p)];
+  const Index biggest = std::max_element(size.begin(), size.end()) - size.begin();
+  std::vector<std::uint8_t> kept(static_cast<std::size_t>(num_particles));
+  for (Index p = 0; p < num_particles; ++p) kept[p] = find_root(parent, p) == biggest;
+  return kept;
+}
+
 std::vector<Index> central_particles(const MatX3d& position, const Eigen::VectorXd& radius,
                                      const Box3& box, const TensionTestOptions& options,
                                      const std::vector<std::uint8_t>& kept) {

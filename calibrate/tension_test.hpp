@@ -46,9 +46,15 @@
 
 namespace fdem::calibration {
 
+// SOLVERS (measured on the default recipe): the direct one is exact but its fill grows fast
+// (at 10⁴ spheres, 6×10⁴ dofs, one factorisation did not finish in 5 minutes); CG takes
+// ~0.9 s cold there and is the default of the program. CG starts from the affine field and
+// keeps a reduced basis of its earlier solutions: K(t) = A + t B is affine in t = r_μ², so
+// the Galerkin solution in their span is often within the CG tolerance already (then no CG
+// iteration is done; ElasticResponse::reduced_basis) and otherwise is CG's start.
 enum class LinearSolver {
   cholesky,          // Eigen SimplicialLDLT, AMD ordering (pattern analysed once per block)
-  conjugate_gradient // Eigen ConjugateGradient, Jacobi preconditioner, warm-started
+  conjugate_gradient // Eigen ConjugateGradient, Jacobi preconditioner, reduced-basis start
 };
 const char* to_string(LinearSolver s);
 // "cholesky" or "cg"; InputError naming the allowed values.
@@ -60,8 +66,8 @@ struct TensionTestOptions {
   double end_slab = 1.0;         // slab thickness, in mean radii
   double central_fraction = 0.5; // fitted part of the length
   double lateral_margin = 0.0;   // excluded from the fit near lateral faces, in mean radii
-  LinearSolver solver = LinearSolver::cholesky;
-  double cg_tolerance = 1e-10; // relative residual of the CG solve
+  LinearSolver solver = LinearSolver::cholesky; // exact; small blocks and tests
+  double cg_tolerance = 1e-10; // relative residual |K u − f|/|f| of a CG (or reduced) solve
 
   void validate() const; // InputError naming the option
 };
@@ -122,6 +128,9 @@ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// 1 for the spheres of the largest cluster connected by `pairs`, 0 for the others.
+std::vector<std::uint8_t> largest_bonded_cluster(Index num_particles, const MatX2i& pairs);
 
 // The spheres of the central fit: |x_a − x_mid| ≤ central_fraction · L/2 and at least
 // lateral_margin mean radii inside the lateral faces (and `kept`, if not empty).

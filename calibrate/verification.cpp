@@ -88,57 +88,15 @@ void quasi_static_tension(const CalibrationEntry& e, const VerifyOptions& o, Ver
   bo.aspect = o.aspect;
   bo.threads = o.threads;
   const ReferenceBlock block = pack_reference_block(e.recipe, bo, o.seed);
-  const Packing& pk = block.packing;
-  const Box3& box = block.box;
-  DemModel model(pk, dem_parameters(e, pk, box, o.density, o.local_damping));
-  const double r_mean = pk.radius.mean();
-  const Supports s = supports(pk, box, 1.0 * r_mean);
-  const double length = box.size().z();
-  const double c = std::sqrt(e.E / o.density);
-  const double transit = length / c;
-  const double t_ramp = 4.0 * transit;
-  const double half_stretch = 0.5 * o.strain * length;
-  KinematicBC bottom("bottom", s.bottom), top("top", s.top);
-  bottom.displacement(2, smooth_ramp(t_ramp, -half_stretch));
-  top.displacement(2, smooth_ramp(t_ramp, half_stretch));
-  KinematicBC hold_p("support_p", {s.p}), hold_q("support_q", {s.q});
-  hold_p.displacement(0, TimeFunction::constant(0.0)).displacement(1, TimeFunction::constant(0.0));
-  hold_q.displacement(1, TimeFunction::constant(0.0));
-  const Index bc_bottom = model.add_boundary_condition(bottom);
-  const Index bc_top = model.add_boundary_condition(top);
-  model.add_boundary_condition(hold_p);
-  model.add_boundary_condition(hold_q);
-
-  const double dt = 0.8 * model.critical_time_step();
-  // Ramp, then hold until the reaction has settled: the kinetic energy a tiny fraction of the
-  // elastic one and the end reaction steady over a transit time.
-  const Index max_steps = static_cast<Index>(std::ceil(60.0 * transit / dt));
-  const Index check_every = std::max<Index>(1, static_cast<Index>(transit / dt));
-  Progress bar("verification: quasi-static tension", max_steps);
-  double last_force = 0.0;
-  for (Index k = 1; k <= max_steps; ++k) {
-    model.step(dt);
-    bar.tick();
-    if (model.time() < t_ramp || k % check_every != 0) continue;
-    const double force = 0.5 * (model.reaction(bc_top).z() - model.reaction(bc_bottom).z());
-    const double kinetic = model.energies().kinetic(), elastic = model.energies().beam_elastic;
-    out.kinetic_ratio = kinetic / elastic;
-    const bool settled = out.kinetic_ratio < 1e-7 && std::abs(force - last_force) < 1e-4 * force;
-    last_force = force;
-    out.tension_steps = k;
-    if (settled) break;
-  }
-  bar.finish();
-
-  TensionTestOptions to;
-  const MatX3d u = model.particles().position - model.particles().reference;
-  const std::vector<Index> fitted = central_particles(pk.position, pk.radius, box, to);
-  const Mat3 g = fit_displacement_gradient(pk.position, u, fitted);
-  const Mat3 strain = 0.5 * (g + g.transpose());
-  const double force = 0.5 * (model.reaction(bc_top).z() - model.reaction(bc_bottom).z());
-  out.young = force / (box.size().x() * box.size().y()) / strain(2, 2);
-  out.poisson = -0.5 * (strain(0, 0) + strain(1, 1)) / strain(2, 2);
-  out.tension_particles = pk.num_particles();
+  const DynamicTensionResult r =
+      dynamic_tension_test(block.packing, block.box, BeamMaterial{e.E_mu, e.nu_mu, e.r_mu},
+                           o.density, o.local_damping, o.strain, e.E, TensionTestOptions{});
+  out.young = r.young;
+  out.poisson = r.poisson;
+  out.kinetic_ratio = r.kinetic_ratio;
+  out.settled = r.settled;
+  out.tension_steps = r.steps;
+  out.tension_particles = block.packing.num_particles();
   out.young_error = (out.young - e.E) / e.E;
   out.poisson_error = out.poisson - e.nu;
   out.tension_pass = std::abs(out.young_error) <= 0.03 && std::abs(out.poisson_error) <= 0.02;
@@ -168,57 +126,131 @@ void wave_speed(const CalibrationEntry& e, const VerifyOptions& o, VerifyResult&
   drive.velocity(2, TimeFunction::constant(v0));
   model.add_boundary_condition(drive);
 
-  const double station_z[2] = {box.lo.z() + 0.3 * length, box.lo.z() + 0.7 * length};
-  std::vector<Index> slice[2];
-  for (int s = 0; s < 2; ++s)
+  // Stations over the far half of the bar: near the driven end the front is still forming
+  // (measured on the 3×10⁴-sphere bar: the half-crossing speed between 0.1 L and 0.5 L is
+  // 6 % below the one between 0.5 L and 0.9 L).
+  constexpr int stations = 6;
+  std::vector<double> station_z(stations);
+  std::vector<std::vector<Index>> slice(stations);
+  // Slices of the loaded cluster (a rattler never moves).
+  const std::vector<std::uint8_t> kept = largest_bonded_cluster(pk.num_particles(), pk.pairs);
+  for (int s = 0; s < stations; ++s) {
+    station_z[s] = box.lo.z() + (0.4 + 0.1 * s) * length;
     for (Index i = 0; i < pk.num_particles(); ++i)
-      if (std::abs(pk.position(i, 2) - station_z[s]) <= r_mean) slice[s].push_back(i);
-  const auto mean_of = [&](int station, const MatX3d& field) {
-    double sum = 0.0;
-    for (const Index i : slice[station]) sum += field(i, 2);
-    return sum / double(slice[station].size());
-  };
+      if (kept[i] && std::abs(pk.position(i, 2) - station_z[s]) <= r_mean) slice[s].push_back(i);
+  }
+  std::vector<double> arrival(stations, -1.0), previous(stations, 0.0);
 
-  // Run until the front is a quarter length past the far station and before the reflection
-  // from the free end reaches it (at 1.3 L/c).
+  // Until the front's half-velocity point has passed the last station (before the reflection
+  // from the free end comes back to it, at 1.1 L/c).
   const double dt = 0.8 * model.critical_time_step();
-  const double t_end = 0.95 * length / c;
-  const Index steps = static_cast<Index>(std::ceil(t_end / dt));
-  double half_crossing[2] = {-1.0, -1.0}, previous[2] = {0.0, 0.0};
-  Progress progress("verification: wave in a bar", steps);
-  for (Index k = 1; k <= steps; ++k) {
+  const Index max_steps = static_cast<Index>(std::ceil(1.1 * length / c / dt));
+  Progress progress("verification: wave in a bar", max_steps);
+  for (Index k = 1; k <= max_steps && arrival.back() < 0.0; ++k) {
     model.step(dt);
     progress.tick();
-    for (int s = 0; s < 2; ++s) {
-      if (half_crossing[s] >= 0.0) continue;
-      const double v = mean_of(s, model.particles().velocity);
-      if (v >= 0.5 * v0) half_crossing[s] = model.time() - dt * (v - 0.5 * v0) / (v - previous[s]);
+    out.wave_steps = k;
+    for (int s = 0; s < stations; ++s) {
+      if (arrival[s] >= 0.0) continue;
+      double v = 0.0;
+      for (const Index i : slice[s]) v += model.particles().velocity(i, 2);
+      v /= double(slice[s].size());
+      if (v >= 0.5 * v0) // linear interpolation of the crossing within the step
+        arrival[s] = model.time() - dt * (v - 0.5 * v0) / (v - previous[s]);
       previous[s] = v;
     }
   }
   progress.finish();
-  out.wave_steps = steps;
-  // Behind the front the bar moves at the driven v0, so a station's displacement is
-  // v0 (t − t_a): t_a is the arrival of the front's centroid, which travels at the
-  // long-wavelength speed whatever the front's dispersive spreading (the half-velocity
-  // crossing lags by a part of the spreading width that grows along the bar).
-  const MatX3d u = model.particles().position - model.particles().reference;
-  double arrival[2];
-  for (int s = 0; s < 2; ++s) arrival[s] = model.time() - mean_of(s, u) / v0;
   out.bar_particles = pk.num_particles();
   out.wave_speed_expected = c;
-  out.wave_speed = (station_z[1] - station_z[0]) / (arrival[1] - arrival[0]);
-  out.wave_error = (out.wave_speed - c) / c;
-  const double c_half = half_crossing[1] > half_crossing[0] && half_crossing[0] > 0.0
-                            ? (station_z[1] - station_z[0]) / (half_crossing[1] - half_crossing[0])
-                            : 0.0;
-  log::debug("verification, wave: half-velocity crossings give ", c_half, " m/s");
+  if (arrival.back() < 0.0) {
+    out.wave_speed = 0.0;
+    out.wave_error = -1.0;
+  } else {
+    // Least-squares slope of arrival time against position: 1/c.
+    double zm = 0.0, tm = 0.0;
+    for (int s = 0; s < stations; ++s) zm += station_z[s] / stations, tm += arrival[s] / stations;
+    double szz = 0.0, szt = 0.0;
+    for (int s = 0; s < stations; ++s) {
+      szz += (station_z[s] - zm) * (station_z[s] - zm);
+      szt += (station_z[s] - zm) * (arrival[s] - tm);
+    }
+    out.wave_speed = szz / szt;
+    out.wave_error = (out.wave_speed - c) / c;
+  }
   out.wave_pass = std::abs(out.wave_error) <= 0.05;
   log::info("verification, wave in a bar: c = ", out.wave_speed, " m/s against sqrt(E/rho) = ", c,
             " m/s (", 100 * out.wave_error, " %) after ", out.wave_steps, " steps");
 }
 
 } // namespace
+
+DynamicTensionResult dynamic_tension_test(const Packing& pk, const Box3& box,
+                                          const BeamMaterial& beam, double density,
+                                          double local_damping, double strain,
+                                          double young_estimate,
+                                          const TensionTestOptions& geometry) {
+  DemParameters p;
+  p.beam = beam;
+  p.density = automatic_density(density * box.size().prod(), pk.radius);
+  p.local_damping = local_damping;
+  p.contact = false; // nothing breaks: the beam network alone, as calibrated
+  DemModel model(pk, p);
+  const double r_mean = pk.radius.mean();
+  const Supports s = supports(pk, box, geometry.end_slab * r_mean);
+  const double length = box.size().z();
+  const double transit = length / std::sqrt(young_estimate / density);
+  const double t_ramp = 4.0 * transit;
+  const double half_stretch = 0.5 * strain * length;
+  KinematicBC bottom("bottom", s.bottom), top("top", s.top);
+  bottom.displacement(2, smooth_ramp(t_ramp, -half_stretch));
+  top.displacement(2, smooth_ramp(t_ramp, half_stretch));
+  KinematicBC hold_p("support_p", {s.p}), hold_q("support_q", {s.q});
+  hold_p.displacement(0, TimeFunction::constant(0.0)).displacement(1, TimeFunction::constant(0.0));
+  hold_q.displacement(1, TimeFunction::constant(0.0));
+  const Index bc_bottom = model.add_boundary_condition(bottom);
+  const Index bc_top = model.add_boundary_condition(top);
+  model.add_boundary_condition(hold_p);
+  model.add_boundary_condition(hold_q);
+
+  DynamicTensionResult out;
+  const double dt = 0.8 * model.critical_time_step();
+  // Ramp, then hold until the reaction has settled: the kinetic energy a small fraction of the
+  // elastic one and the end reaction steady over a transit time.
+  const Index max_steps = static_cast<Index>(std::ceil(60.0 * transit / dt));
+  const Index check_every = std::max<Index>(1, static_cast<Index>(transit / dt));
+  Progress bar("verification: quasi-static tension", max_steps);
+  double last_force = 0.0;
+  for (Index k = 1; k <= max_steps; ++k) {
+    model.step(dt);
+    bar.tick();
+    out.steps = k;
+    if (model.time() < t_ramp || k % check_every != 0) continue;
+    const double force = 0.5 * (model.reaction(bc_top).z() - model.reaction(bc_bottom).z());
+    out.kinetic_ratio = model.energies().kinetic() / model.energies().beam_elastic;
+    // Residual vibration of kinetic energy K against elastic E shifts the measured stress by
+    // at most ~√(K/E): 1e-5 keeps it below 0.3 %, a tenth of the 3 % being checked.
+    out.settled = out.kinetic_ratio < 1e-5 && std::abs(force - last_force) < 1e-3 * force;
+    last_force = force;
+    if (out.settled) break;
+  }
+  bar.finish();
+  if (!out.settled)
+    log::warn("verification: the quasi-static tension did not settle within ", max_steps,
+              " steps (kinetic/elastic energy ", out.kinetic_ratio,
+              "): E and nu carry a dynamic error");
+
+  // The static test's measure: spheres of the loaded cluster in the central part.
+  const MatX3d u = model.particles().position - model.particles().reference;
+  const std::vector<Index> fitted = central_particles(
+      pk.position, pk.radius, box, geometry, largest_bonded_cluster(pk.num_particles(), pk.pairs));
+  const Mat3 g = fit_displacement_gradient(pk.position, u, fitted);
+  const Mat3 e = 0.5 * (g + g.transpose());
+  const double force = 0.5 * (model.reaction(bc_top).z() - model.reaction(bc_bottom).z());
+  out.young = force / (box.size().x() * box.size().y()) / e(2, 2);
+  out.poisson = -0.5 * (e(0, 0) + e(1, 1)) / e(2, 2);
+  return out;
+}
 
 VerifyResult verify_calibration(const CalibrationEntry& entry, const VerifyOptions& options) {
   options.validate();

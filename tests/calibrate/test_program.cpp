@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -24,8 +25,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Per process: CTest may run the tests of this file in parallel processes.
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::path(FDEM_TEST_TMP) / "calibrate";
+  const fs::path dir = fs::path(FDEM_TEST_TMP) / ("calibrate-" + std::to_string(getpid()));
   fs::create_directories(dir);
   const fs::path p = dir / name;
   fs::remove(p);

@@ -4,7 +4,9 @@
 
 #include "calibrate/network_stiffness.hpp"
 #include "calibrate/tension_test.hpp"
+#include "calibrate/verification.hpp"
 #include "shared/dem/beam_assembly.hpp"
+#include "shared/util/log.hpp"
 #include "solver/dem/dem_model.hpp"
 #include "tests/calibrate/lattices.hpp"
 
@@ -139,6 +141,33 @@ TEST(TensionTest, ConjugateGradientAgreesWithCholesky) {
   EXPECT_NEAR(b.young / a.young, 1.0, 1e-8);
   EXPECT_NEAR(b.poisson, a.poisson, 1e-8);
   EXPECT_LT(a.support_reaction, 1e-8);
+}
+
+} // namespace
+} // namespace fdem::calibration
+
+namespace fdem::calibration {
+namespace {
+
+// The macroscopic check of "one kernel": the explicit DEM solver's quasi-static tension
+// (damped, held until settled) and the static solve give the same E and ν on the same block.
+// Residual vibration (kinetic/elastic < 1e-5) bounds the dynamic error near √1e-5 ≈ 0.3 %.
+TEST(DynamicTension, AgreesWithTheStaticTest) {
+  log::Capture quiet(log::Level::error);
+  const test::Lattice l = test::jittered_lattice(4, 10, 1e-3, 0.15);
+  const BeamMaterial beam{5e12, 0.3, 0.35};
+  TensionTest t(assemble_network_stiffness(l.position, l.radius, l.pairs, beam.poisson), l.position,
+                l.radius, l.box, exact_options());
+  const ElasticResponse s = t.measure(beam.young, beam.radius_ratio);
+  Packing p;
+  p.position = l.position;
+  p.radius = l.radius;
+  p.pairs = l.pairs;
+  const DynamicTensionResult d =
+      dynamic_tension_test(p, l.box, beam, 7800.0, 0.7, 1e-4, s.young, exact_options());
+  EXPECT_TRUE(d.settled);
+  EXPECT_NEAR(d.young / s.young, 1.0, 5e-3);
+  EXPECT_NEAR(d.poisson, s.poisson, 3e-3);
 }
 
 } // namespace
