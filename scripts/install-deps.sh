@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages the toolchain builds against, only those that are
 # missing: a machine that has them all is left untouched (no apt-get update).
+# usage: scripts/install-deps.sh [--figures]
 set -euo pipefail
 
 packages=(
@@ -17,6 +18,11 @@ packages=(
   libbenchmark-dev         # bench/
   libomp-dev               # OpenMP runtime headers (GCC uses libgomp)
 )
+# `install-deps.sh --figures`: also what the plotting scripts need (scripts/plot_*.py,
+# run with /usr/bin/python3).
+if [ "${1:-}" = "--figures" ]; then
+  packages+=(python3-h5py python3-numpy python3-matplotlib)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

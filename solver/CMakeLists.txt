@@ -1,3 +1,8 @@
 add_subdirectory(common)
 add_subdirectory(fem)
 add_subdirectory(dem)
+add_subdirectory(coupling)
+add_subdirectory(remesh)
+add_subdirectory(output)
+add_subdirectory(run)
+fdem_add_program(solver SOURCES main.cpp DEPS fdem_solver_run)

@@ -130,6 +130,24 @@ std::string normalize(const std::string& p) {
   return s;
 }
 
+// HDF5 stamps every object header with creation and modification times unless told
+// not to, so two writes of the same content would differ byte for byte; our files are
+// reproducible (same input, same bytes). Each object we create goes through one of these.
+void untime(hid_t plist) {
+  if (H5Pset_obj_track_times(plist, false) < 0)
+    throw RuntimeError(cat("HDF5: cannot switch off object time tracking: ", stack_detail()));
+}
+H5::FileCreatPropList untimed_file_plist() { // the root group's times
+  H5::FileCreatPropList p;
+  untime(p.getId());
+  return p;
+}
+H5::DSetCreatPropList untimed_dataset_plist() {
+  H5::DSetCreatPropList p;
+  untime(p.getId());
+  return p;
+}
+
 H5::StrType utf8_string_type() {
   H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
   t.setCset(H5T_CSET_UTF8);
@@ -312,7 +330,7 @@ File File::create(const fs::path& file) {
   impl->path = file;
   impl->name = file.string();
   try {
-    impl->file = H5::H5File(impl->name, H5F_ACC_TRUNC);
+    impl->file = H5::H5File(impl->name, H5F_ACC_TRUNC, untimed_file_plist());
   } catch (const H5::Exception& e) {
     throw RuntimeError(cat(impl->name, ": cannot create HDF5 file: ", detail(e)));
   }
@@ -367,13 +385,18 @@ void File::create_group(const std::string& group) {
       throw_runtime(impl_->name, ": cannot create group ", g, ": a dataset is there");
     return;
   }
-  try {
-    H5::LinkCreatPropList lcpl;
-    lcpl.setCreateIntermediateGroup(true);
-    impl_->file.createGroup(g, lcpl);
-  } catch (const H5::Exception& e) {
-    impl_->fail_write(cat("group ", g), e);
-  }
+  // Parent by parent rather than with HDF5's intermediate-group creation, which
+  // would give the parents default (time-stamped) properties.
+  const std::size_t slash = g.rfind('/');
+  if (slash > 0) create_group(g.substr(0, slash));
+  hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  hid_t id = H5I_INVALID_HID;
+  if (gcpl >= 0 && H5Pset_obj_track_times(gcpl, false) >= 0)
+    id = H5Gcreate2(impl_->file.getId(), g.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  const std::string why = id < 0 ? stack_detail() : std::string();
+  if (gcpl >= 0) H5Pclose(gcpl);
+  if (id < 0) throw_runtime(impl_->name, ": cannot write group ", g, ": ", why);
+  H5Gclose(id);
 }
 
 void File::remove(const std::string& object) {
@@ -402,13 +425,10 @@ void File::write_raw(const std::string& dataset, Kind kind, const void* data,
   std::vector<hsize_t> extent(dims.begin(), dims.end());
   Index count = 1;
   for (const Index d : dims) count *= d;
+  if (const std::size_t slash = p.rfind('/'); slash > 0) create_group(p.substr(0, slash));
   try {
     const H5::DataSpace space(static_cast<int>(extent.size()), extent.data());
-    H5::LinkCreatPropList lcpl;
-    lcpl.setCreateIntermediateGroup(true);
-    H5::DataSet ds =
-        impl_->file.createDataSet(p, file_type(kind), space, H5::DSetCreatPropList::DEFAULT,
-                                  H5::DSetAccPropList::DEFAULT, lcpl);
+    H5::DataSet ds = impl_->file.createDataSet(p, file_type(kind), space, untimed_dataset_plist());
     // HDF5 rejects a null buffer even for zero elements; the empty dataset is complete.
     if (count > 0) ds.write(data, memory_type(kind));
   } catch (const H5::Exception& e) {

@@ -670,14 +670,21 @@ void DemModel::second_half(double dt) {
   }
 }
 
+void DemModel::prepare() {
+  if (!initialized_) initialize();
+}
+
 void DemModel::step(double dt) {
+  begin_step(dt);
+  end_step();
+}
+
+void DemModel::begin_step(double dt) {
   if (!(dt > 0.0) || !std::isfinite(dt))
     throw_input("DEM step: time step ", dt, " s (allowed > 0)");
   if (!initialized_) initialize();
   const double h = 0.5 * dt;
   const double alpha = params_.local_damping;
-  const Index n = num_particles();
-  const Index nblk = num_blocks(n);
   current_dt_ = dt;
 
   // (3)–(5): first half kick and drift of the free dofs, with the first half of the
@@ -695,11 +702,52 @@ void DemModel::step(double dt) {
   energies_.dissipated_contact += ordered_sum(block_b_);
   apply_prescribed_half(dt);
   energies_.work_loads += load_power_half(time_, h);
+  energies_.work_coupling += coupling_power_half(h);
+  coupling_particles_.clear();
+  coupling_forces_.clear();
+  coupling_torques_.clear();
 
   // (6): forces at t^{n+1}.
   time_ += dt;
   compute_forces();
   energies_.work_loads += load_power_half(time_, h);
+  in_step_ = true;
+}
+
+void DemModel::add_coupling_force(Index p, const Vec3& f, const Vec3& torque) {
+  if (p < 0 || p >= num_particles())
+    throw_input("DEM coupling force on particle ", p, " (allowed 0 to ", num_particles() - 1, ")");
+  state_.force.row(p) += f.transpose();
+  state_.torque.row(p) += torque.transpose();
+  coupling_particles_.push_back(p);
+  coupling_forces_.push_back(f);
+  coupling_torques_.push_back(torque);
+  // The second half of this step's trapezoidal work (v is v^{n+½} inside a step; at the
+  // start no half step has been taken yet and the first half comes next).
+  if (in_step_)
+    energies_.work_coupling += 0.5 * current_dt_ *
+                               (f.dot(state_.velocity.row(p).transpose()) +
+                                torque.dot(state_.angular_velocity.row(p).transpose()));
+}
+
+double DemModel::coupling_power_half(double h) const {
+  double w = 0.0;
+  for (std::size_t k = 0; k < coupling_particles_.size(); ++k) {
+    const Index p = coupling_particles_[k];
+    w += h * (coupling_forces_[k].dot(state_.velocity.row(p).transpose()) +
+              coupling_torques_[k].dot(state_.angular_velocity.row(p).transpose()));
+  }
+  return w;
+}
+
+void DemModel::end_step() {
+  if (!in_step_) throw_runtime("DEM end_step() without begin_step()");
+  in_step_ = false;
+  const double dt = current_dt_;
+  const double h = 0.5 * dt;
+  const double alpha = params_.local_damping;
+  const Index nblk = num_blocks(num_particles());
+  const bool damped = alpha > 0.0, contact = params_.contact;
 
   // (7): second half kick of the free dofs, local damping from f^{n+1} and v^{n+½}.
   if (damped && contact)
@@ -734,9 +782,16 @@ void DemModel::step(double dt) {
                      (load.force.squaredNorm() / state_.mass[p] +
                       load.torque.squaredNorm() / state_.inertia[p]);
   }
+  for (std::size_t k = 0; k < coupling_particles_.size(); ++k) {
+    const Index p = coupling_particles_[k];
+    load_offset += 0.5 * h * h *
+                   (coupling_forces_[k].squaredNorm() / state_.mass[p] +
+                    coupling_torques_[k].squaredNorm() / state_.inertia[p]);
+  }
   const double mechanical = energies_.kinetic() + energies_.elastic();
   const double supplied = input_scale_ + std::abs(energies_.work_loads) +
-                          std::abs(energies_.work_boundary) + load_offset;
+                          std::abs(energies_.work_boundary) + std::abs(energies_.work_coupling) +
+                          load_offset;
   if (!std::isfinite(mechanical) || mechanical > 10.0 * supplied)
     throw_runtime("DEM integration unstable at step ", steps_, " (t = ", time_,
                   " s): mechanical energy ", mechanical, " J exceeds 10x the ", supplied,

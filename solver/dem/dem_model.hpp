@@ -79,13 +79,14 @@ struct DemEnergies {
   double dissipated_contact = 0.0;  // contact dashpot, clamp and friction
   double work_loads = 0.0;          // applied forces and torques
   double work_boundary = 0.0;       // reactions of kinematic conditions (and velocity resets)
+  double work_coupling = 0.0;       // interface forces of an FE–DE coupling (solver/coupling)
 
   double kinetic() const { return kinetic_translational + kinetic_rotational; }
   double elastic() const { return beam_elastic + contact_elastic; }
   double dissipated() const {
     return dissipated_breakage + dissipated_damping + dissipated_contact;
   }
-  double external_work() const { return work_loads + work_boundary; }
+  double external_work() const { return work_loads + work_boundary + work_coupling; }
   // Conserved: K + E + D − W.
   double total() const { return kinetic() + elastic() + dissipated() - external_work(); }
 };
@@ -145,7 +146,21 @@ public:
 
   // ---- time integration ----
   double critical_time_step() const;
-  void step(double dt);
+  void step(double dt); // begin_step(dt) then end_step()
+  // A coupled step (solver/coupling) goes begin_step(dt): kick, drift and forces at
+  // t^{n+1}, leaving v^{n+½} in particles().velocity; then add_coupling_force() for the
+  // interface forces at t^{n+1}; then end_step(): second kick. prepare() computes the
+  // forces at the start (idempotent) so coupling forces can be added before the first step.
+  // Coupling forces act like loads over the half steps around t^{n+1} and their work is
+  // DemEnergies::work_coupling (trapezoidal, like the loads).
+  void prepare();
+  void begin_step(double dt);
+  void add_coupling_force(Index p, const Vec3& f, const Vec3& torque = Vec3::Zero());
+  void end_step();
+  // Whether translation component c (or the rotation) of particle p follows a kinematic
+  // condition (its inertia then does not take part in a coupling constraint).
+  bool translation_prescribed(Index p, int c) const { return (mask_[p] >> c) & 1u; }
+  bool rotation_prescribed(Index p) const { return (mask_[p] >> 3) & 1u; }
   double time() const { return time_; }
   Index step_count() const { return steps_; }
   const DemEnergies& energies() const { return energies_; }
@@ -175,6 +190,7 @@ private:
   void apply_prescribed_half(double dt);
   void finish_prescribed(double dt, double& kinetic_prescribed, double& contact_dissipation);
   double load_power_half(double t, double half_dt) const;
+  double coupling_power_half(double half_dt) const;
   template <FailureCriterion::Kind kind>
   void beam_pass();
   template <bool kDamped, bool kContact>
@@ -219,6 +235,10 @@ private:
   Index num_broken_ = 0;
   Index num_contacts_ = 0;
   bool initialized_ = false;
+  bool in_step_ = false;
+  std::vector<Index> coupling_particles_; // coupling forces acting since the last begin_step
+  std::vector<Vec3> coupling_forces_;
+  std::vector<Vec3> coupling_torques_;
 };
 
 } // namespace fdem

@@ -1,3 +1,6 @@
 add_subdirectory(common)
 add_subdirectory(fem)
 add_subdirectory(dem)
+add_subdirectory(coupling)
+add_subdirectory(run)
+add_subdirectory(output)

@@ -1,0 +1,137 @@
+#include "solver/coupling/coupling_interface.hpp"
+
+#include "shared/util/error.hpp"
+#include "solver/coupling/face_projection.hpp"
+
+#include <boost/geometry.hpp>
+#include <boost/geometry/index/rtree.hpp>
+#include <limits>
+
+namespace fdem {
+
+namespace {
+
+namespace bg = boost::geometry;
+namespace bgi = boost::geometry::index;
+using BPoint = bg::model::point<double, 3, bg::cs::cartesian>;
+using BBox = bg::model::box<BPoint>;
+using Item = std::pair<BBox, std::size_t>;
+
+FaceProjection project(const VolumeMesh& mesh, const std::array<Index, 4>& nodes, int npf,
+                       const Point3& p) {
+  if (npf == 4) {
+    std::array<Point3, 4> c;
+    for (int a = 0; a < 4; ++a) c[a] = mesh.nodes.row(nodes[a]).transpose();
+    return project_onto_q4(c, p);
+  }
+  std::array<Point3, 3> c;
+  for (int a = 0; a < 3; ++a) c[a] = mesh.nodes.row(nodes[a]).transpose();
+  return project_onto_t3(c, p);
+}
+
+} // namespace
+
+CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+                                          std::span<const Index> de_elements,
+                                          std::span<const std::uint8_t> element_active,
+                                          const MatX3d& de_reference,
+                                          const Eigen::VectorXd& de_radius,
+                                          std::span<const std::uint8_t> on_boundary) {
+  const Index n = de_reference.rows();
+  if (de_radius.size() != n || static_cast<Index>(on_boundary.size()) != n)
+    throw_input("coupling interface: ", n, " DE centres but ", de_radius.size(), " radii and ",
+                on_boundary.size(), " boundary flags");
+  if (static_cast<Index>(element_active.size()) != mesh.num_elements())
+    throw_input("coupling interface: ", element_active.size(), " activity flags for ",
+                mesh.num_elements(), " elements");
+  const std::vector<SubsetFace> faces = subset_boundary_faces(mesh, adjacency, de_elements);
+  const int npf = nodes_per_face(mesh.type);
+
+  struct Face {
+    std::array<Index, 4> nodes;
+    bool coupling;
+    SubsetFace where;
+    Index hits = 0;
+  };
+  std::vector<Face> region;
+  region.reserve(faces.size());
+  std::vector<Item> items;
+  items.reserve(faces.size());
+  CouplingInterface out;
+  for (const SubsetFace& f : faces) {
+    const bool coupling =
+        f.outside_element >= 0 && element_active[static_cast<std::size_t>(f.outside_element)];
+    region.push_back({element_face(mesh, f.element, f.local_face), coupling, f, 0});
+    out.coupling_faces += coupling ? 1 : 0;
+    Point3 lo = Point3::Constant(std::numeric_limits<double>::infinity());
+    Point3 hi = -lo;
+    for (int a = 0; a < npf; ++a) {
+      const Point3 x = mesh.nodes.row(region.back().nodes[a]).transpose();
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
+    }
+    items.emplace_back(BBox(BPoint(lo.x(), lo.y(), lo.z()), BPoint(hi.x(), hi.y(), hi.z())),
+                       region.size() - 1);
+  }
+  const bgi::rtree<Item, bgi::rstar<16>> tree(items.begin(), items.end());
+
+  std::vector<Item> hits;
+  for (Index p = 0; p < n; ++p) {
+    if (!on_boundary[static_cast<std::size_t>(p)]) continue;
+    ++out.boundary_particles;
+    const Point3 x = de_reference.row(p).transpose();
+    const double reach = 2.0 * de_radius[p];
+    hits.clear();
+    tree.query(bgi::intersects(BBox(BPoint(x.x() - reach, x.y() - reach, x.z() - reach),
+                                    BPoint(x.x() + reach, x.y() + reach, x.z() + reach))),
+               std::back_inserter(hits));
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t best_face = 0;
+    FaceProjection best_projection;
+    // Ties (a DE facing an edge between two faces) go to the lower face index, so the
+    // result does not depend on the R-tree's internal order.
+    std::sort(hits.begin(), hits.end(),
+              [](const Item& a, const Item& b) { return a.second < b.second; });
+    for (const Item& h : hits) {
+      const Face& f = region[h.second];
+      const FaceProjection pr = project(mesh, f.nodes, npf, x);
+      if (pr.distance < best) {
+        best = pr.distance;
+        best_face = h.second;
+        best_projection = pr;
+      }
+    }
+    if (!(best <= reach)) {
+      ++out.unmatched_particles;
+      continue;
+    }
+    Face& f = region[best_face];
+    if (!f.coupling) continue;
+    ++f.hits;
+    CouplingPoint cp;
+    cp.particle = p;
+    cp.de_element = f.where.element;
+    cp.local_face = f.where.local_face;
+    cp.fe_element = f.where.outside_element;
+    cp.num_nodes = npf;
+    cp.nodes = f.nodes;
+    cp.shape = best_projection.shape;
+    cp.point = best_projection.point;
+    cp.distance = best_projection.distance;
+    out.points.push_back(cp);
+  }
+  for (const Face& f : region)
+    if (f.coupling && f.hits == 0) ++out.coupling_faces_without_point;
+
+  if (out.coupling_faces > 0 && out.points.empty())
+    throw_input("coupling interface: the DE region has ", out.coupling_faces,
+                " faces shared with FE elements but none of its ", out.boundary_particles,
+                " boundary DEs faces one (allowed: at least one coupled DE)");
+  if (out.unmatched_particles * 10 > out.boundary_particles && out.boundary_particles > 0)
+    throw_input("coupling interface: ", out.unmatched_particles, " of ", out.boundary_particles,
+                " boundary DEs lie more than 2 radii from every face of their region (allowed "
+                "10 %): the packing does not fill the replaced elements");
+  return out;
+}
+
+} // namespace fdem

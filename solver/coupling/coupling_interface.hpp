@@ -1,0 +1,56 @@
+#pragma once
+// Which DEs are glued to which FE faces (sec. 4.2). The coupling faces of a DE region are
+// the faces between an element it replaced and an element that is still FE; faces on the
+// mesh's free surface are not coupled. Each DE flagged `on_boundary` by the cooker is
+// projected onto the nearest face of the region's boundary (coupling or free, in the
+// reference configuration, where the packing was made); it is coupled when that nearest
+// face is a coupling face, with the Q4 (H8) or T3 (T4) shape values at its projection
+// (face_projection.hpp) as its row of the constraint matrix (eq. 24).
+#include "shared/geometry/types.hpp"
+#include "shared/mesh/boundary_shell.hpp"
+#include "shared/mesh/volume_mesh.hpp"
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace fdem {
+
+struct CouplingPoint {
+  Index particle = -1;
+  Index de_element = -1;                      // replaced element whose face the DE faces
+  int local_face = -1;                        // of de_element (h8_faces / t4_faces)
+  Index fe_element = -1;                      // active element across that face
+  int num_nodes = 4;                          // 4 (Q4) or 3 (T3)
+  std::array<Index, 4> nodes{-1, -1, -1, -1}; // face nodes, element_face order
+  std::array<double, 4> shape{0.0, 0.0, 0.0, 0.0};
+  Point3 point = Point3::Zero(); // projection X* in the reference configuration
+  double distance = 0.0;         // |X_DE − X*| in the reference configuration
+};
+
+struct CouplingInterface {
+  std::vector<CouplingPoint> points; // ascending particle ids
+  Index coupling_faces = 0;
+  Index coupling_faces_without_point = 0;
+  Index boundary_particles = 0;  // DEs flagged on_boundary
+  Index unmatched_particles = 0; // flagged ones with no region face within reach
+};
+
+// `de_elements`: the elements the DE model stands for (any number of regions);
+// `element_active`: the FE elements still computed. The DE arrays are the reference
+// centres, radii and on_boundary flags of the DE model. A flagged DE looks for faces
+// within 2 r of its centre.
+//
+// InputError (one line) when the interface is not usable: coupling faces exist but no DE
+// couples to them, or more than 10 % of the flagged DEs lie on no face of the region
+// (the packing does not fill these elements).
+CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+                                          std::span<const Index> de_elements,
+                                          std::span<const std::uint8_t> element_active,
+                                          const MatX3d& de_reference,
+                                          const Eigen::VectorXd& de_radius,
+                                          std::span<const std::uint8_t> on_boundary);
+
+} // namespace fdem

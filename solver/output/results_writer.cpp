@@ -1,0 +1,421 @@
+#include "solver/output/results_writer.hpp"
+
+#include "shared/io/atomic_file.hpp"
+#include "shared/io/h5.hpp"
+#include "shared/io/text.hpp"
+#include "shared/io/xdmf.hpp"
+#include "shared/util/error.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <set>
+#include <span>
+#include <string_view>
+#include <system_error>
+#include <type_traits>
+
+namespace fdem {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* format_name = "fdem solver results";
+constexpr std::int64_t format_version = 1;
+
+std::string json_string(std::string_view s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    switch (c) {
+    case '"':
+      out += "\\\"";
+      break;
+    case '\\':
+      out += "\\\\";
+      break;
+    case '\n':
+      out += "\\n";
+      break;
+    case '\r':
+      out += "\\r";
+      break;
+    case '\t':
+      out += "\\t";
+      break;
+    case '\b':
+      out += "\\b";
+      break;
+    case '\f':
+      out += "\\f";
+      break;
+    default:
+      if (static_cast<unsigned char>(c) < 0x20) {
+        char buf[8];
+        std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
+        out += buf;
+      } else {
+        out += c;
+      }
+    }
+  }
+  return out + "\"";
+}
+
+std::string json_number(double v) {
+  return std::isfinite(v) ? shortest_double(v) : "null";
+}
+
+// A name becomes an HDF5 link name (/history/reaction/<name>), so it must be one.
+bool valid_link_name(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos;
+}
+
+std::string frame_group(Index k) {
+  return "/frames/" + std::to_string(k);
+}
+
+// What the .xdmf needs to know of a frame besides what the file says.
+struct FrameInfo {
+  double time = 0.0;
+  ElementType fe_type = ElementType::H8;
+  bool has_fe = false;
+  bool has_de = false;
+  bool has_beams = false;
+};
+
+} // namespace
+
+struct ResultsWriter::Impl {
+  fs::path dir;
+  fs::path partial;
+  ResultsMeta meta;
+  std::optional<h5::File> file;
+  std::vector<FrameInfo> frames;
+  std::vector<HistoryRow> history;
+  std::vector<EventRecord> events;
+  bool finished = false;
+
+  std::string where() const { return cat("results writer ", dir.string()); }
+
+  void check_open(const char* what) const {
+    if (finished) throw_runtime(where(), ": ", what, " after finish()");
+  }
+
+  void check_frame(const FrameData& f) const {
+    const std::string at = cat(where(), ": frame ", frames.size(), " (t=", f.time, ")");
+    if (!std::isfinite(f.time)) throw_runtime(at, ": time is not finite");
+    if (!frames.empty() && !(f.time > frames.back().time))
+      throw_runtime(at, ": time does not follow the previous frame's t=", frames.back().time,
+                    ", frame times must increase strictly");
+
+    const Index n = f.fe_nodes.rows(), e = f.fe_elements.rows();
+    const int npe = nodes_per_element(f.fe_type);
+    if (f.fe_displacement.rows() != n)
+      throw_runtime(at, ": fe_displacement has ", f.fe_displacement.rows(),
+                    " rows, expected one per FE node (", n, ")");
+    if (e > 0 && f.fe_elements.cols() != npe)
+      throw_runtime(at, ": fe_elements has ", f.fe_elements.cols(), " columns, expected ", npe,
+                    " for ", to_string(f.fe_type));
+    if (f.fe_max_principal_strain.size() != e)
+      throw_runtime(at, ": fe_max_principal_strain has ", f.fe_max_principal_strain.size(),
+                    " values, expected one per FE element (", e, ")");
+    for (Index i = 0; i < e; ++i)
+      for (int c = 0; c < npe; ++c)
+        if (const Index v = f.fe_elements(i, c); v < 0 || v >= n)
+          throw_runtime(at, ": fe_elements row ", i, " holds node ", v,
+                        ", expected 0 <= node < n=", n);
+
+    const Index nd = f.de_position.rows(), m = f.beam_pairs.rows();
+    if (f.de_radius.size() != nd || f.de_velocity.rows() != nd || f.de_rotation.rows() != nd)
+      throw_runtime(at, ": DE arrays disagree: ", nd, " positions, ", f.de_radius.size(),
+                    " radii, ", f.de_velocity.rows(), " velocities, ", f.de_rotation.rows(),
+                    " rotations");
+    if (Index(f.beam_broken.size()) != m)
+      throw_runtime(at, ": beam_broken has ", f.beam_broken.size(),
+                    " flags, expected one per beam (", m, ")");
+    for (Index b = 0; b < m; ++b) {
+      const Index i = f.beam_pairs(b, 0), j = f.beam_pairs(b, 1);
+      if (i < 0 || i >= nd || j < 0 || j >= nd || i == j)
+        throw_runtime(at, ": beam_pairs row ", b, " is (", i, ", ", j,
+                      "), expected two different DEs in [0, N=", nd, ")");
+      if (f.beam_broken[std::size_t(b)] > 1)
+        throw_runtime(at, ": beam_broken holds ", int(f.beam_broken[std::size_t(b)]), " for beam ",
+                      b, ", expected 0 or 1");
+    }
+  }
+
+  void check_history(const HistoryRow& row) const {
+    const std::string at = cat(where(), ": history row ", history.size(), " (t=", row.time, ")");
+    if (!std::isfinite(row.time)) throw_runtime(at, ": time is not finite");
+    if (!history.empty() && !(row.time > history.back().time))
+      throw_runtime(at, ": time does not follow the previous row's t=", history.back().time,
+                    ", history times must increase strictly");
+    std::set<std::string> seen;
+    for (const auto& [name, force] : row.reaction)
+      if (!valid_link_name(name) || !seen.insert(name).second)
+        throw_runtime(at, ": reaction name '", name,
+                      "' is empty, repeated or holds '/' (it names a dataset)");
+    seen.clear();
+    for (const auto& [name, values] : row.series)
+      if (!valid_link_name(name) || !seen.insert(name).second)
+        throw_runtime(at, ": series name '", name,
+                      "' is empty, repeated or holds '/' (it names a dataset)");
+    if (history.empty()) return;
+
+    // Every row has the first row's columns, so each name is one (T, k) dataset.
+    const HistoryRow& first = history.front();
+    if (row.reaction.size() != first.reaction.size())
+      throw_runtime(at, ": ", row.reaction.size(), " reactions, the first row has ",
+                    first.reaction.size());
+    for (std::size_t i = 0; i < row.reaction.size(); ++i)
+      if (row.reaction[i].first != first.reaction[i].first)
+        throw_runtime(at, ": reaction ", i, " is '", row.reaction[i].first,
+                      "', the first row has '", first.reaction[i].first, "'");
+    if (row.series.size() != first.series.size())
+      throw_runtime(at, ": ", row.series.size(), " series, the first row has ",
+                    first.series.size());
+    for (std::size_t i = 0; i < row.series.size(); ++i) {
+      const auto& [name, values] = row.series[i];
+      if (name != first.series[i].first)
+        throw_runtime(at, ": series ", i, " is '", name, "', the first row has '",
+                      first.series[i].first, "'");
+      if (values.size() != first.series[i].second.size())
+        throw_runtime(at, ": series '", name, "' has ", values.size(),
+                      " values, the first row has ", first.series[i].second.size());
+    }
+  }
+
+  void write_frame(const FrameData& f) {
+    h5::File& h = *file;
+    const std::string g = frame_group(Index(frames.size()));
+    h.create_group(g);
+    h.write_attribute(g, "time", f.time);
+    FrameInfo info{f.time, f.fe_type, f.fe_elements.rows() > 0, f.de_position.rows() > 0,
+                   f.beam_pairs.rows() > 0};
+    if (info.has_fe) {
+      h.write(g + "/fe/nodes", f.fe_nodes);
+      h.write(g + "/fe/displacement", f.fe_displacement);
+      h.write(g + "/fe/elements", f.fe_elements);
+      h.write(g + "/fe/max_principal_strain", f.fe_max_principal_strain);
+    }
+    if (info.has_de) {
+      h.write(g + "/de/position", f.de_position);
+      h.write(g + "/de/radius", f.de_radius);
+      h.write(g + "/de/velocity", f.de_velocity);
+      h.write(g + "/de/rotation", f.de_rotation);
+      // Written even without beams (0 rows) so a DE frame always has the same datasets.
+      h.write(g + "/beams/pairs", f.beam_pairs);
+      h.write(g + "/beams/broken", std::span<const std::uint8_t>(f.beam_broken));
+    }
+    frames.push_back(info);
+  }
+
+  void write_history() {
+    h5::File& h = *file;
+    const Index t = Index(history.size());
+    std::vector<double> time, kinetic, elastic, dissipated, work;
+    for (const HistoryRow& r : history) {
+      time.push_back(r.time);
+      kinetic.push_back(r.energy_kinetic);
+      elastic.push_back(r.energy_elastic);
+      dissipated.push_back(r.energy_dissipated);
+      work.push_back(r.work_external);
+    }
+    h.write("/history/time", std::span<const double>(time));
+    h.write("/history/energy_kinetic", std::span<const double>(kinetic));
+    h.write("/history/energy_elastic", std::span<const double>(elastic));
+    h.write("/history/energy_dissipated", std::span<const double>(dissipated));
+    h.write("/history/work_external", std::span<const double>(work));
+    h.create_group("/history/reaction");
+    h.create_group("/history/series");
+    if (history.empty()) return;
+    const HistoryRow& first = history.front();
+    for (std::size_t i = 0; i < first.reaction.size(); ++i) {
+      MatX3d force(t, 3);
+      for (Index r = 0; r < t; ++r) force.row(r) = history[std::size_t(r)].reaction[i].second;
+      h.write("/history/reaction/" + first.reaction[i].first, force);
+    }
+    for (std::size_t i = 0; i < first.series.size(); ++i) {
+      const Index k = Index(first.series[i].second.size());
+      h5::RowMatrix<double> values(t, k);
+      for (Index r = 0; r < t; ++r)
+        for (Index c = 0; c < k; ++c)
+          values(r, c) = history[std::size_t(r)].series[i].second[std::size_t(c)];
+      h.write("/history/series/" + first.series[i].first, values);
+    }
+  }
+
+  void write_events() {
+    h5::File& h = *file;
+    const auto column = [&](const char* name, auto member) {
+      using T = std::decay_t<decltype(events.front().*member)>;
+      using Stored = std::conditional_t<std::is_floating_point_v<T>, double, std::int64_t>;
+      std::vector<Stored> values;
+      for (const EventRecord& e : events) values.push_back(Stored(e.*member));
+      h.write(cat("/events/", name), std::span<const Stored>(values));
+    };
+    h.create_group("/events");
+    column("time", &EventRecord::time);
+    column("elements_removed", &EventRecord::elements_removed);
+    column("des_added", &EventRecord::des_added);
+    column("beams_added", &EventRecord::beams_added);
+    column("seconds_packing", &EventRecord::seconds_packing);
+    column("seconds_transfer", &EventRecord::seconds_transfer);
+    column("seconds_correction", &EventRecord::seconds_correction);
+    column("seconds_factorisation", &EventRecord::seconds_factorisation);
+    column("energy_jump", &EventRecord::energy_jump);
+  }
+
+  // References are read back from the finished file (xdmf_ref), so the XML cannot
+  // disagree with the data.
+  void write_xdmf(const fs::path& h5_path, const fs::path& xdmf_path) const {
+    const h5::File h = h5::File::open_read(h5_path);
+    XdmfWriter w;
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      const FrameInfo& info = frames[k];
+      const std::string g = frame_group(Index(k));
+      w.begin_time_step(info.time);
+      if (info.has_fe) {
+        XdmfGrid fe{"fe",
+                    info.fe_type == ElementType::H8 ? XdmfTopology::hexahedron
+                                                    : XdmfTopology::tetrahedron,
+                    xdmf_ref(h, g + "/fe/nodes"),
+                    xdmf_ref(h, g + "/fe/elements"),
+                    {}};
+        fe.attributes.push_back(
+            {"displacement", XdmfCenter::node, xdmf_ref(h, g + "/fe/displacement")});
+        fe.attributes.push_back({"max_principal_strain", XdmfCenter::cell,
+                                 xdmf_ref(h, g + "/fe/max_principal_strain")});
+        w.add_grid(std::move(fe));
+      }
+      if (info.has_de) {
+        const XdmfDataRef centres = xdmf_ref(h, g + "/de/position");
+        XdmfGrid de{"de", XdmfTopology::polyvertex, centres, std::nullopt, {}};
+        de.attributes.push_back({"radius", XdmfCenter::node, xdmf_ref(h, g + "/de/radius")});
+        de.attributes.push_back({"velocity", XdmfCenter::node, xdmf_ref(h, g + "/de/velocity")});
+        de.attributes.push_back({"rotation", XdmfCenter::node, xdmf_ref(h, g + "/de/rotation")});
+        w.add_grid(std::move(de));
+        if (info.has_beams) {
+          XdmfGrid beams{
+              "beams", XdmfTopology::polyline, centres, xdmf_ref(h, g + "/beams/pairs"), {}};
+          beams.attributes.push_back(
+              {"broken", XdmfCenter::cell, xdmf_ref(h, g + "/beams/broken")});
+          w.add_grid(std::move(beams));
+        }
+      }
+    }
+    w.write(xdmf_path);
+  }
+};
+
+ResultsWriter::ResultsWriter(fs::path out_dir, ResultsMeta meta) : impl_(std::make_unique<Impl>()) {
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec || !fs::is_directory(out_dir))
+    throw_input("cannot create output directory ", out_dir.string(), ": ",
+                ec ? ec.message() : std::string("a file of that name is in the way"));
+  impl_->dir = std::move(out_dir);
+  impl_->partial = impl_->dir / "results.h5.partial";
+  impl_->meta = std::move(meta);
+  // A stopped run's frames; previous complete results stay until finish() replaces them.
+  fs::remove(impl_->partial, ec);
+  impl_->file.emplace(h5::File::create(impl_->partial));
+  h5::File& h = *impl_->file;
+  h.write_attribute("/", "format", format_name);
+  h.write_attribute("/", "format_version", format_version);
+  h.write_attribute("/", "version", impl_->meta.version);
+  h.write_attribute("/", "config", impl_->meta.config);
+  h.write_attribute("/", "seed", impl_->meta.seed);
+  h.create_group("/frames");
+}
+
+ResultsWriter::~ResultsWriter() = default; // an unfinished file stays as .partial
+
+void ResultsWriter::add_frame(const FrameData& frame) {
+  impl_->check_open("add_frame");
+  impl_->check_frame(frame);
+  impl_->write_frame(frame);
+}
+
+void ResultsWriter::add_history(HistoryRow row) {
+  impl_->check_open("add_history");
+  impl_->check_history(row);
+  impl_->history.push_back(std::move(row));
+}
+
+void ResultsWriter::add_event(const EventRecord& event) {
+  impl_->check_open("add_event");
+  const std::string at =
+      cat(impl_->where(), ": event ", impl_->events.size(), " (t=", event.time, ")");
+  if (!std::isfinite(event.time)) throw_runtime(at, ": time is not finite");
+  if (!impl_->events.empty() && event.time < impl_->events.back().time)
+    throw_runtime(at, ": time is before the previous event's t=", impl_->events.back().time);
+  if (event.elements_removed < 0 || event.des_added < 0 || event.beams_added < 0)
+    throw_runtime(at, ": negative count (", event.elements_removed, " elements removed, ",
+                  event.des_added, " DEs added, ", event.beams_added, " beams added)");
+  impl_->events.push_back(event);
+}
+
+Index ResultsWriter::num_frames() const {
+  return Index(impl_->frames.size());
+}
+
+void ResultsWriter::finish(const Summary& summary) {
+  impl_->check_open("finish");
+  const std::string json = summary_json(summary); // a bad summary leaves the writer usable
+  impl_->finished = true; // a failure below is not retried: the .partial stays for inspection
+  impl_->write_history();
+  impl_->write_events();
+  impl_->file->close();
+  impl_->file.reset();
+
+  const fs::path h5_path = impl_->dir / "results.h5";
+  // The .partial becomes write_atomically's temporary, which syncs it, renames it
+  // over results.h5 and syncs the directory.
+  write_atomically(h5_path, [&](const fs::path& tmp) {
+    std::error_code ec;
+    fs::rename(impl_->partial, tmp, ec);
+    if (ec)
+      throw_runtime("cannot rename ", impl_->partial.string(), " to ", tmp.string(), ": ",
+                    ec.message());
+  });
+  impl_->write_xdmf(h5_path, impl_->dir / "results.xdmf");
+  write_text_atomically(impl_->dir / "summary.json", json);
+}
+
+const fs::path& ResultsWriter::directory() const {
+  return impl_->dir;
+}
+
+std::string summary_json(const Summary& s) {
+  std::set<std::string> keys;
+  const auto key = [&](const std::string& k) {
+    if (!keys.insert(k).second) throw_runtime("summary.json: key '", k, "' appears twice");
+    return json_string(k) + ": ";
+  };
+  std::vector<std::string> members;
+  for (const auto& [k, v] : s.numbers) members.push_back(key(k) + json_number(v));
+  for (const auto& [k, v] : s.strings) members.push_back(key(k) + json_string(v));
+  for (const auto& [k, values] : s.arrays) {
+    std::string a = key(k) + "[";
+    for (std::size_t i = 0; i < values.size(); ++i) a += (i ? ", " : "") + json_number(values[i]);
+    members.push_back(a + "]");
+  }
+  for (const auto& [k, entries] : s.objects) {
+    std::string o = key(k) + "{";
+    std::set<std::string> inner;
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      const auto& [name, v] = entries[i];
+      if (!inner.insert(name).second)
+        throw_runtime("summary.json: key '", name, "' appears twice in '", k, "'");
+      o += cat(i ? ", " : "", json_string(name), ": ", json_number(v));
+    }
+    members.push_back(o + "}");
+  }
+  std::string out = "{";
+  for (std::size_t i = 0; i < members.size(); ++i) out += (i ? ",\n  " : "\n  ") + members[i];
+  return out + (members.empty() ? "}\n" : "\n}\n");
+}
+
+} // namespace fdem

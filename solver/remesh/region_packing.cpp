@@ -1,0 +1,32 @@
+#include "solver/remesh/region_packing.hpp"
+
+#include "shared/util/error.hpp"
+#include "solver/dem/dem_model.hpp"
+
+#include <algorithm>
+
+namespace fdem {
+
+PackedRegion pack_region(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+                         std::span<const Index> elements, const CookConfig& cook_config,
+                         double fe_density, const std::string& what) {
+  if (elements.empty()) throw_input(what, ": no element to fill");
+  if (!(fe_density > 0.0)) throw_input(what, ": FE density ", fe_density, " (allowed > 0)");
+  PackedRegion out;
+  out.elements.assign(elements.begin(), elements.end());
+  std::sort(out.elements.begin(), out.elements.end());
+  out.boundary = extract_boundary_shell(mesh, adjacency, out.elements);
+  if (!out.boundary.manifold())
+    throw_input(what, ": the ", out.elements.size(),
+                " elements touch only along an edge or at a corner near node ",
+                out.boundary.nonmanifold_nodes.front(),
+                ", so their boundary is not a closed 2-manifold (allowed: face-connected parts)");
+  for (const Index e : out.elements) out.volume += element_volume(mesh, e);
+  out.report = cook(out.boundary.shell, cook_config);
+  out.packing = std::move(out.report.packing);
+  out.report.packing = Packing{};
+  out.density = automatic_density(fe_density * out.volume, out.packing.radius);
+  return out;
+}
+
+} // namespace fdem

@@ -1,0 +1,33 @@
+#pragma once
+// Filling a set of finite elements with discrete elements (sec. 3, DESIGN.md §2): the
+// boundary of the element set is extracted as a closed shell (shared/mesh/boundary_shell),
+// the cooker packs it in the reference configuration, and the DEs get the density that
+// gives them the mass of the FE volume they replace (the paper's "automatic" density).
+// Used for the DE regions a case declares at the start and for every substitution.
+#include "cooker/cook.hpp"
+#include "shared/mesh/boundary_shell.hpp"
+#include "shared/mesh/volume_mesh.hpp"
+
+#include <span>
+#include <string>
+#include <vector>
+
+namespace fdem {
+
+struct PackedRegion {
+  std::vector<Index> elements; // ascending
+  BoundaryShell boundary;
+  Packing packing;
+  double volume = 0.0;  // Σ element volumes (reference)
+  double density = 0.0; // DE density: ρ_FE · volume / Σ 4/3 π r³
+  CookResult report;    // quality and timings of the cooker (its packing moved out)
+};
+
+// InputError (naming `what` and a node id) if the elements' boundary is not a 2-manifold
+// (elements touching only along an edge or at a corner): grow or split the set first.
+// Errors of the cooker (a region too thin for the particle size, ...) pass through.
+PackedRegion pack_region(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+                         std::span<const Index> elements, const CookConfig& cook, double fe_density,
+                         const std::string& what);
+
+} // namespace fdem

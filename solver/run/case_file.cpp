@@ -1,0 +1,125 @@
+#include "solver/run/case_file.hpp"
+
+#include "shared/config/parameters.hpp"
+
+namespace fdem {
+
+void MeshSection::declare(Section<MeshSection>& s) {
+  s.choice("source", &MeshSection::source, "box", {"box", "file"},
+           "box: a structured block; file: a Gmsh mesh");
+  s.string("file", &MeshSection::file, "", "file: Gmsh .msh (v2 or v4), relative to the case file");
+  s.vec3("lo", &MeshSection::lo, {0, 0, 0}, Range::any(), "box: lower corner [m]");
+  s.vec3("hi", &MeshSection::hi, {1, 1, 1}, Range::any(), "box: upper corner [m]");
+  s.vec3("cells", &MeshSection::cells, {1, 1, 1}, Range::closed(1, 1e4),
+         "box: elements along x, y, z (whole numbers)");
+  s.choice("element", &MeshSection::element, "H8", {"H8", "T4"},
+           "box: hexahedra, or each hexahedron split into 6 tetrahedra");
+}
+
+void MaterialSection::declare(Section<MaterialSection>& s) {
+  s.real("young", &MaterialSection::young, required, Range::positive(), "Young's modulus E [Pa]");
+  s.real("poisson", &MaterialSection::poisson, required, Range::open(-1, 0.5),
+         "Poisson's ratio nu");
+  s.real("density", &MaterialSection::density, required, Range::positive(),
+         "density rho [kg/m^3]; the DEs get the mass of the FE volume they replace");
+}
+
+void TimeSection::declare(Section<TimeSection>& s) {
+  s.real("end_time", &TimeSection::end_time, required, Range::positive(), "simulated time [s]");
+  s.real("safety", &TimeSection::safety, 0.5, Range::left_open(0, 1),
+         "dt = safety * min(dt_FE, dt_DE), both guaranteed-stable bounds");
+}
+
+void DeSection::declare(Section<DeSection>& s) {
+  s.choice("initial_region", &DeSection::initial_region, "none", {"none", "all", "box"},
+           "elements replaced by DEs from the start: none, all, or those whose centroid is in "
+           "[region_lo, region_hi]");
+  s.vec3("region_lo", &DeSection::region_lo, {0, 0, 0}, Range::any(),
+         "box region: lower corner [m]");
+  s.vec3("region_hi", &DeSection::region_hi, {0, 0, 0}, Range::any(),
+         "box region: upper corner [m]");
+  s.real("radius_mean", &DeSection::radius_mean, 0, Range::non_negative(),
+         "mean DE radius [m]; required when there are DEs");
+  s.real("radius_spread", &DeSection::radius_spread, 0.25, Range::closed(0, 2),
+         "relative radius spread (must match the calibration recipe)");
+  s.choice("radius_distribution", &DeSection::radius_distribution, "uniform",
+           {"uniform", "normal", "lognormal"}, "radius law (must match the calibration recipe)");
+  s.integer("seed", &DeSection::seed, 1, Range::non_negative(), "packing seed");
+  s.string("recipe", &DeSection::recipe, "default", "calibration recipe name (calibrate --recipe)");
+  s.string("calibration_cache", &DeSection::calibration_cache, "../calibrations.h5",
+           "calibration cache file, relative to the case file");
+  s.real("nu_mu", &DeSection::nu_mu, 0.3, Range::open(-1, 0.5), "beam Poisson ratio nu_mu");
+  s.choice("failure", &DeSection::failure, "none", {"none", "axial_strain", "beam_stress"},
+           "beam failure law (eq. 47 / 49)");
+  s.real("failure_threshold", &DeSection::failure_threshold, -1, Range::any(),
+         "failure threshold (strain, or stress in Pa); < 0: the calibrated failure strain");
+  s.boolean("contact", &DeSection::contact, true, "contact between DEs without an intact beam");
+  s.boolean("lever_arm", &DeSection::lever_arm, true,
+            "couple the DE's point on the FE face (v + omega x d) instead of its centre "
+            "(eq. 24 exactly: false)");
+}
+
+void BoundarySection::declare(Section<BoundarySection>& s) {
+  s.string("name", &BoundarySection::name, required, "unique name; keys /history/reaction/<name>");
+  s.choice("kind", &BoundarySection::kind, "fixed",
+           {"fixed", "symmetry", "displacement", "velocity"},
+           "fixed: zero motion (DEs also lose rotation); symmetry: zero normal motion; "
+           "displacement / velocity: the function on the components");
+  s.choice("select", &BoundarySection::select, "plane", {"plane", "box", "group", "all"},
+           "which FE nodes and DEs: near a plane, in a box, a mesh node group (FE only), all");
+  s.vec3("point", &BoundarySection::point, {0, 0, 0}, Range::any(), "plane: a point on it [m]");
+  s.vec3("normal", &BoundarySection::normal, {0, 0, 1}, Range::any(), "plane: its normal");
+  s.vec3("box_lo", &BoundarySection::box_lo, {0, 0, 0}, Range::any(), "box: lower corner [m]");
+  s.vec3("box_hi", &BoundarySection::box_hi, {0, 0, 0}, Range::any(), "box: upper corner [m]");
+  s.string("group", &BoundarySection::group, "", "group: physical group name of the mesh");
+  s.real("tolerance", &BoundarySection::tolerance, 0, Range::non_negative(),
+         "plane/box distance tolerance [m] (0: 1e-9 x mesh diagonal); a DE is selected when "
+         "its surface is within it, so boundary DEs one radius inside count");
+  s.strings("components", &BoundarySection::components, {"x", "y", "z"},
+            "displacement/velocity/fixed: the Cartesian components (x, y, z)");
+  s.integer("axis", &BoundarySection::axis, 2, Range::closed(0, 2),
+            "symmetry: the plane's normal axis (0 x, 1 y, 2 z)");
+  s.choice("function", &BoundarySection::function, "constant",
+           {"constant", "ramp", "sinusoid", "table"}, "time function of the imposed value");
+  s.real("value", &BoundarySection::value, 0, Range::any(), "constant: the value");
+  s.real("amplitude", &BoundarySection::amplitude, 0, Range::any(),
+         "sinusoid: offset + amplitude sin(2 pi t / period + phase)");
+  s.real("period", &BoundarySection::period, 1, Range::positive(), "sinusoid: period [s]");
+  s.real("phase", &BoundarySection::phase, 0, Range::any(), "sinusoid: phase [rad]");
+  s.real("offset", &BoundarySection::offset, 0, Range::any(), "sinusoid: offset");
+  s.real("t0", &BoundarySection::t0, 0, Range::any(), "ramp: start time [s]");
+  s.real("t1", &BoundarySection::t1, 1, Range::any(), "ramp: end time [s]");
+  s.real("v0", &BoundarySection::v0, 0, Range::any(), "ramp: value up to t0");
+  s.real("v1", &BoundarySection::v1, 0, Range::any(), "ramp: value from t1");
+  s.reals("times", &BoundarySection::times, {}, Range::any(), "table: times [s], increasing");
+  s.reals("values", &BoundarySection::values, {}, Range::any(), "table: values");
+}
+
+void ProbeSection::declare(Section<ProbeSection>& s) {
+  s.string("name", &ProbeSection::name, required,
+           "unique name; keys /history/series/<name>_fe and <name>_de");
+  s.vec3("point", &ProbeSection::point, required, Range::any(),
+         "a point on the FE-DE interface: at the coupled DE point X* nearest to it, the FE "
+         "displacement (X*_M) and the DE's (X*_m) are recorded");
+}
+
+void OutputSection::declare(Section<OutputSection>& s) {
+  s.integer("frames", &OutputSection::frames, 20, Range::closed(0, 100000),
+            "snapshots in results.h5 over the run, besides the initial one");
+  s.integer("history_every", &OutputSection::history_every, 0, Range::closed(0, 1e12),
+            "steps between history rows; 0: about 2000 rows over the run");
+}
+
+void CaseFile::declare(Section<CaseFile>& s) {
+  s.string("title", &CaseFile::title, "", "free text, stored in the results");
+  s.section("mesh", &CaseFile::mesh, required, "the FE mesh of the whole body");
+  s.section("material", &CaseFile::material, required, "linear elastic material");
+  s.section("time", &CaseFile::time, required, "time integration");
+  s.section("de", &CaseFile::de, "discrete elements");
+  s.list("boundary_conditions", &CaseFile::boundary_conditions,
+         "kinematic conditions on FE nodes and DEs");
+  s.list("probes", &CaseFile::probes, "interface displacement probes");
+  s.section("output", &CaseFile::output, "what results.h5 holds");
+}
+
+} // namespace fdem

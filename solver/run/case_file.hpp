@@ -1,0 +1,104 @@
+#pragma once
+// The solver's case file (DESIGN.md §4: `solver run case.yaml -o out/ [--set k=v ...]`):
+// every section and key declared once with default, range and help
+// (shared/config/parameters.hpp); docs/case_file.md is generated from these
+// declarations (`solver reference`).
+//
+// A run has one FE mesh for the whole body. DE regions replace sets of its elements:
+// `de.initial_region` declares the ones present from the start (a box of element
+// centroids, or all of them); the adaptive substitution adds more (issue 8). Boundary
+// conditions select FE nodes and DEs by the same geometric selectors, so one condition
+// (and one reaction history) holds whichever discretisation is there.
+#include "shared/geometry/types.hpp"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace fdem {
+
+template <class T>
+class Section;
+
+struct MeshSection {
+  std::string source = "box"; // box | file
+  std::string file;           // file: Gmsh .msh (v2 or v4), relative to the case file
+  std::array<double, 3> lo{0, 0, 0}, hi{1, 1, 1};
+  std::array<double, 3> cells{1, 1, 1}; // box: elements along x, y, z (whole numbers)
+  std::string element = "H8";           // box: H8 | T4
+  static void declare(Section<MeshSection>& s);
+};
+
+struct MaterialSection {
+  double young = 0, poisson = 0, density = 0;
+  static void declare(Section<MaterialSection>& s);
+};
+
+struct TimeSection {
+  double end_time = 0;
+  double safety = 0.5; // dt = safety × min(dt_FE, dt_DE)
+  static void declare(Section<TimeSection>& s);
+};
+
+struct DeSection {
+  std::string initial_region = "none"; // none | all | box
+  std::array<double, 3> region_lo{0, 0, 0}, region_hi{0, 0, 0};
+  double radius_mean = 0;
+  double radius_spread = 0.25;
+  std::string radius_distribution = "uniform";
+  std::int64_t seed = 1;
+  std::string recipe = "default";
+  std::string calibration_cache = "../calibrations.h5"; // relative to the case file
+  double nu_mu = 0.3;
+  std::string failure = "none";  // none | axial_strain | beam_stress
+  double failure_threshold = -1; // < 0: the calibrated failure strain (axial_strain)
+  bool contact = true;
+  bool lever_arm = true;
+  static void declare(Section<DeSection>& s);
+};
+
+struct BoundarySection {
+  std::string name;
+  std::string kind = "fixed";   // fixed | symmetry | displacement | velocity
+  std::string select = "plane"; // plane | box | group | all
+  std::array<double, 3> point{0, 0, 0}, normal{0, 0, 1};
+  std::array<double, 3> box_lo{0, 0, 0}, box_hi{0, 0, 0};
+  std::string group;
+  double tolerance = 0; // m; 0: 1e-9 × mesh diagonal (FE); DEs add their radius
+  std::vector<std::string> components{"x", "y", "z"};
+  int axis = 2;                      // symmetry: 0, 1, 2 for a plane normal to x, y, z
+  std::string function = "constant"; // constant | ramp | sinusoid | table
+  double value = 0;                  // constant
+  double amplitude = 0, period = 1, phase = 0, offset = 0; // sinusoid
+  double t0 = 0, t1 = 1, v0 = 0, v1 = 0;                   // ramp
+  std::vector<double> times, values;                       // table
+  static void declare(Section<BoundarySection>& s);
+};
+
+struct ProbeSection {
+  std::string name;
+  std::array<double, 3> point{0, 0, 0};
+  static void declare(Section<ProbeSection>& s);
+};
+
+struct OutputSection {
+  std::int64_t frames = 20;       // snapshots over the run (plus the initial one)
+  std::int64_t history_every = 0; // steps between history rows; 0: about 2000 rows per run
+  static void declare(Section<OutputSection>& s);
+};
+
+struct CaseFile {
+  std::string title;
+  MeshSection mesh;
+  MaterialSection material;
+  TimeSection time;
+  DeSection de;
+  std::vector<BoundarySection> boundary_conditions;
+  std::vector<ProbeSection> probes;
+  OutputSection output;
+  static void declare(Section<CaseFile>& s);
+};
+
+} // namespace fdem

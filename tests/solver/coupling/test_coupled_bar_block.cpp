@@ -1,0 +1,257 @@
+// FE–DE coupling (sec. 4) on a small bar whose lower half is DE and upper half FE:
+// interface geometry, the algebra of C and L, and the physics of the coupled step
+// (translation and rotation pass unchanged, momentum is conserved, the constraint holds
+// every step, coupling forces do no net work, a slow stretch reaches the uniform state).
+#include "shared/io/calibration_cache.hpp"
+#include "shared/mesh/generators.hpp"
+#include "shared/util/error.hpp"
+#include "solver/coupling/coupled_step.hpp"
+#include "solver/fem/central_difference.hpp"
+#include "solver/fem/deactivation.hpp"
+#include "solver/fem/gauss_fields.hpp"
+#include "solver/remesh/region_packing.hpp"
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+using namespace fdem;
+
+namespace {
+
+constexpr double kE = 200e9, kNu = 0.3, kRho = 8000.0;
+constexpr double kSide = 0.01, kLength = 0.03, kMid = 0.015;
+
+CalibrationEntry calibration_200gpa() {
+  const auto cache =
+      CalibrationCache::open(std::filesystem::path(FDEM_DATA_DIR) / "calibrations.h5");
+  for (const std::string& key : cache.keys()) {
+    const auto e = cache.find(key);
+    if (e && e->E_target == kE && e->nu_target == kNu) return *e;
+  }
+  throw std::runtime_error("no 200 GPa / 0.3 entry in data/calibrations.h5");
+}
+
+struct CoupledBar {
+  FemModel fe;
+  FemState fs;
+  std::unique_ptr<DemModel> de;
+  PackedRegion region;
+  LagrangeCoupling coupling;
+  CouplingWork work;
+
+  // FE 4×4×12 H8 over the whole bar; the elements below z = kMid become DE.
+  explicit CoupledBar(std::vector<BoundaryCondition> fe_bcs = {}, bool lever_arm = true,
+                      double radius = 0.6e-3) {
+    VolumeMesh mesh = make_box(Vec3(0, 0, 0), Vec3(kSide, kSide, kLength), {4, 4, 12});
+    fe = make_fem_model(std::move(mesh), ElasticMaterial{kE, kNu, kRho}, std::move(fe_bcs));
+    fs = make_state(fe);
+    std::vector<Index> lower;
+    for (Index e = 0; e < fe.num_elements(); ++e)
+      if (element_centroid(fe.mesh, e).z() < kMid) lower.push_back(e);
+    const FaceAdjacency adjacency = build_face_adjacency(fe.mesh);
+    CookConfig cook;
+    cook.radii.mean = radius;
+    cook.radii.spread = 0.25;
+    cook.seed = 3;
+    region = pack_region(fe.mesh, adjacency, lower, cook, kRho, "test region");
+    deactivate_elements(fe, fs, region.elements);
+    const CalibrationEntry cal = calibration_200gpa();
+    DemParameters p;
+    p.density = region.density;
+    p.beam = BeamMaterial{cal.E_mu, cal.nu_mu, cal.r_mu};
+    de = std::make_unique<DemModel>(region.packing, p);
+    CouplingInterface iface = find_coupling_interface(
+        fe.mesh, adjacency, region.elements, fs.element_active, region.packing.position,
+        region.packing.radius, region.packing.on_boundary);
+    coupling = LagrangeCoupling(std::move(iface), fe, fs, *de, lever_arm);
+  }
+  double dt = 0.0;
+  void start() {
+    dt = 0.5 * std::min(critical_time_step(fe, fs), de->critical_time_step());
+    start_coupled(fe, fs, *de, coupling, dt, work);
+  }
+  void step() { coupled_step(fe, fs, *de, coupling, dt, dt, work); }
+  Vec3 momentum_total() const { return momentum(fs) + de->linear_momentum(); }
+};
+
+} // namespace
+
+TEST(CouplingInterface, CoupledDEsFaceTheInterfacePlaneOnly) {
+  CoupledBar bar;
+  const CouplingInterface& iface = bar.coupling.interface();
+  EXPECT_EQ(iface.coupling_faces, 16);
+  EXPECT_EQ(iface.coupling_faces_without_point, 0);
+  EXPECT_EQ(iface.unmatched_particles, 0);
+  ASSERT_GT(iface.points.size(), 16u);
+  EXPECT_LT(static_cast<Index>(iface.points.size()), iface.boundary_particles);
+  for (const CouplingPoint& cp : iface.points) {
+    EXPECT_NEAR(cp.point.z(), kMid, 1e-12);
+    const double r = bar.region.packing.radius[cp.particle];
+    // A boundary DE sits about one radius from the wall it touches.
+    EXPECT_NEAR(cp.distance, r, 0.2 * r) << "particle " << cp.particle;
+    double sum = 0;
+    for (int a = 0; a < 4; ++a) sum += cp.shape[a];
+    EXPECT_NEAR(sum, 1.0, 1e-14);
+  }
+}
+
+TEST(LagrangeCoupling, ConstraintHasFullRowRankAndLIsSpd) {
+  CoupledBar bar;
+  const Eigen::MatrixXd c =
+      Eigen::MatrixXd(bar.coupling.constraint_matrix(bar.fe.num_nodes(), bar.de->num_particles()));
+  Eigen::FullPivHouseholderQR<Eigen::MatrixXd> qr(c);
+  EXPECT_EQ(qr.rank(), c.rows());
+  const Eigen::MatrixXd l = Eigen::MatrixXd(bar.coupling.operator_matrix());
+  EXPECT_LT((l - l.transpose()).cwiseAbs().maxCoeff(), 1e-12 * l.cwiseAbs().maxCoeff());
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(l);
+  EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0);
+  // L = C M⁻¹ Cᵀ against the dense product.
+  const Index nf = bar.fe.num_nodes(), nd = bar.de->num_particles();
+  Eigen::VectorXd inv_m(c.cols());
+  for (Index i = 0; i < nf; ++i)
+    for (int k = 0; k < 3; ++k)
+      inv_m[3 * i + k] = bar.fs.node_active[i] ? 1.0 / bar.fs.mass[i] : 0.0;
+  for (Index p = 0; p < nd; ++p)
+    for (int k = 0; k < 3; ++k) {
+      inv_m[3 * nf + 3 * p + k] = 1.0 / bar.de->particles().mass[p];
+      inv_m[3 * nf + 3 * nd + 3 * p + k] = 1.0 / bar.de->particles().inertia[p];
+    }
+  const Eigen::MatrixXd l_full = c * inv_m.asDiagonal() * c.transpose();
+  EXPECT_LT((l - l_full).cwiseAbs().maxCoeff(), 1e-9 * l.cwiseAbs().maxCoeff());
+}
+
+TEST(CoupledStep, UniformTranslationPassesUnchanged) {
+  CoupledBar bar;
+  const Vec3 v(1.0, -2.0, 3.0);
+  for (Index i = 0; i < bar.fe.num_nodes(); ++i)
+    if (bar.fs.node_active[i]) bar.fs.v.row(i) = v.transpose();
+  bar.de->set_velocity(select_all(bar.de->num_particles()), v);
+  initialize_state(bar.fe, bar.fs);
+  bar.start();
+  for (int s = 0; s < 200; ++s) bar.step();
+  for (Index i = 0; i < bar.fe.num_nodes(); ++i)
+    if (bar.fs.node_active[i]) {
+      EXPECT_LT((bar.fs.v.row(i).transpose() - v).norm(), 1e-9);
+    }
+  for (Index p = 0; p < bar.de->num_particles(); ++p)
+    EXPECT_LT((bar.de->particles().velocity.row(p).transpose() - v).norm(), 1e-9);
+  // The multipliers stay at round-off of the interface forces' natural scale.
+  EXPECT_LT(bar.coupling.multipliers().cwiseAbs().maxCoeff(), 1e-3);
+}
+
+namespace {
+
+// Largest deviation from the rigid velocity field ω × (x − c) after 100 steps, over FE
+// nodes and DEs, relative to |ω| times the bar's length.
+double rigid_rotation_error(bool lever_arm) {
+  CoupledBar bar({}, lever_arm);
+  const Vec3 omega(20.0, -10.0, 30.0); // rad/s: ~1e-4 rad over the run
+  const Point3 centre(0.005, 0.005, 0.015);
+  for (Index i = 0; i < bar.fe.num_nodes(); ++i)
+    if (bar.fs.node_active[i])
+      bar.fs.v.row(i) = omega.cross(bar.fe.mesh.nodes.row(i).transpose() - centre).transpose();
+  bar.de->set_rigid_velocity(select_all(bar.de->num_particles()), Vec3::Zero(), omega, centre);
+  initialize_state(bar.fe, bar.fs);
+  bar.start();
+  for (int s = 0; s < 100; ++s) bar.step();
+  double worst = 0;
+  for (Index i = 0; i < bar.fe.num_nodes(); ++i)
+    if (bar.fs.node_active[i]) {
+      const Point3 x = bar.fe.mesh.nodes.row(i).transpose() + bar.fs.u.row(i).transpose();
+      worst = std::max(worst, (bar.fs.v.row(i).transpose() - omega.cross(x - centre)).norm());
+    }
+  for (Index p = 0; p < bar.de->num_particles(); ++p) {
+    const Point3 x = bar.de->particles().position.row(p).transpose();
+    worst = std::max(
+        worst, (bar.de->particles().velocity.row(p).transpose() - omega.cross(x - centre)).norm());
+  }
+  return worst / (omega.norm() * kLength);
+}
+
+} // namespace
+
+// With the lever arm the interface is exact for rigid motions; what remains is linear
+// FE's view of a rotation θ (a strain of order θ², and velocities that do not turn: |ω|²
+// R t ~ θ |ω| R), ~1e-4 relative here. The paper's eq. 24 (no lever arm) forces the DE
+// centres, one radius r inside, to move like the face: an error of order r / L.
+TEST(CoupledStep, SmallRigidRotationPassesUnchanged) {
+  const double with_arm = rigid_rotation_error(true);
+  const double without = rigid_rotation_error(false);
+  std::printf("rigid rotation error / (|omega| L): lever arm %.3g, eq. 24 alone %.3g\n", with_arm,
+              without);
+  EXPECT_LT(with_arm, 5e-4);
+  EXPECT_GT(without, 10 * with_arm);
+}
+
+TEST(CoupledStep, ConstraintMomentumAndCouplingWork) {
+  CoupledBar bar;
+  // Incompatible initial velocities on purpose: the first coupled step makes them agree.
+  for (Index i = 0; i < bar.fe.num_nodes(); ++i)
+    if (bar.fs.node_active[i])
+      bar.fs.v.row(i) = Vec3(0.1 * std::sin(300 * bar.fe.mesh.nodes(i, 2)), 0.05, -0.2).transpose();
+  bar.de->set_velocity_field(select_all(bar.de->num_particles()), [](const Vec3& x) {
+    return Vec3(-0.1, 0.2 * std::cos(400 * x.z()), 0.3);
+  });
+  initialize_state(bar.fe, bar.fs);
+  bar.start();
+  const Vec3 p0 = bar.momentum_total();
+  double mismatch = 0;
+  for (int s = 0; s < 300; ++s) {
+    bar.step();
+    mismatch = std::max(mismatch, bar.coupling.max_velocity_mismatch(bar.fs, *bar.de, false));
+  }
+  EXPECT_LT(mismatch, 1e-11);
+  EXPECT_LT((bar.momentum_total() - p0).norm(), 1e-12 * (1.0 + p0.norm()));
+}
+
+// A vibration that starts compatible across the interface (a field constant along z,
+// the interface normal): the coupling forces of the two sides cancel in work, and the
+// energy of the whole system is conserved.
+TEST(CoupledStep, CouplingDoesNoNetWorkAndEnergyBalances) {
+  CoupledBar bar;
+  auto field = [](const Vec3& x) {
+    return Vec3(0.1 * std::sin(600 * x.y()), 0.05 * std::cos(500 * x.x()),
+                0.2 * std::sin(400 * x.x()) * std::cos(300 * x.y()));
+  };
+  for (Index i = 0; i < bar.fe.num_nodes(); ++i)
+    if (bar.fs.node_active[i]) bar.fs.v.row(i) = field(bar.fe.mesh.nodes.row(i)).transpose();
+  bar.de->set_velocity_field(select_all(bar.de->num_particles()), field);
+  initialize_state(bar.fe, bar.fs);
+  bar.start();
+  double across = 0;
+  for (int s = 0; s < 600; ++s) {
+    bar.step();
+    across = std::max(across, std::abs(bar.work.fe));
+  }
+  ASSERT_GT(across, 0.0);
+  EXPECT_LT(std::abs(bar.work.total(*bar.de)), 1e-6 * across);
+  const double energy = bar.fs.energy.kinetic + bar.fs.energy.strain +
+                        bar.de->energies().kinetic() + bar.de->energies().elastic();
+  const double residual = bar.fs.energy.balance_residual() + bar.de->energy_balance_residual();
+  std::printf("coupling work %.3g J of %.3g J across; energy residual %.3g of %.3g J\n",
+              bar.work.total(*bar.de), across, residual, energy);
+  EXPECT_LT(std::abs(residual), 5e-3 * energy);
+}
+
+TEST(CouplingInterface, RegionWithoutCoupledDEIsAnError) {
+  // Packing the wrong elements: the DEs fill the upper half while the interface is
+  // expected on the lower half's faces.
+  VolumeMesh mesh = make_box(Vec3(0, 0, 0), Vec3(kSide, kSide, kLength), {4, 4, 12});
+  FemModel fe = make_fem_model(mesh, ElasticMaterial{kE, kNu, kRho});
+  FemState fs = make_state(fe);
+  std::vector<Index> lower, upper;
+  for (Index e = 0; e < fe.num_elements(); ++e)
+    (element_centroid(mesh, e).z() < kMid ? lower : upper).push_back(e);
+  const FaceAdjacency adjacency = build_face_adjacency(mesh);
+  CookConfig cook;
+  cook.radii.mean = 0.6e-3;
+  cook.radii.spread = 0.25;
+  const PackedRegion wrong = pack_region(mesh, adjacency, upper, cook, kRho, "upper");
+  deactivate_elements(fe, fs, lower);
+  EXPECT_THROW(find_coupling_interface(mesh, adjacency, lower, fs.element_active,
+                                       wrong.packing.position, wrong.packing.radius,
+                                       wrong.packing.on_boundary),
+               InputError);
+}

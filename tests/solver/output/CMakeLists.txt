@@ -1,0 +1,1 @@
+fdem_add_test(test_results_writer SOURCES test_results_writer.cpp DEPS fdem_solver_output)
