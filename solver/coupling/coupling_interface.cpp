@@ -36,7 +36,8 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
                                           std::span<const std::uint8_t> element_active,
                                           const MatX3d& de_reference,
                                           const Eigen::VectorXd& de_radius,
-                                          std::span<const std::uint8_t> on_boundary) {
+                                          std::span<const std::uint8_t> on_boundary,
+                                          bool check_unmatched) {
   const Index n = de_reference.rows();
   if (de_radius.size() != n || static_cast<Index>(on_boundary.size()) != n)
     throw_input("coupling interface: ", n, " DE centres but ", de_radius.size(), " radii and ",
@@ -127,7 +128,8 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
     throw_input("coupling interface: the DE region has ", out.coupling_faces,
                 " faces shared with FE elements but none of its ", out.boundary_particles,
                 " boundary DEs faces one (allowed: at least one coupled DE)");
-  if (out.unmatched_particles * 10 > out.boundary_particles && out.boundary_particles > 0)
+  if (check_unmatched && out.unmatched_particles * 10 > out.boundary_particles &&
+      out.boundary_particles > 0)
     throw_input("coupling interface: ", out.unmatched_particles, " of ", out.boundary_particles,
                 " boundary DEs lie more than 2 radii from every face of their region (allowed "
                 "10 %): the packing does not fill the replaced elements");

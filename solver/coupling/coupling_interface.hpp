@@ -45,12 +45,14 @@ struct CouplingInterface {
 //
 // InputError (one line) when the interface is not usable: coupling faces exist but no DE
 // couples to them, or more than 10 % of the flagged DEs lie on no face of the region
-// (the packing does not fill these elements).
+// (the packing does not fill these elements; with `check_unmatched` false this is allowed:
+// after a coalescence, DEs flagged at an old region's boundary can be inside the merged one).
 CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                                           std::span<const Index> de_elements,
                                           std::span<const std::uint8_t> element_active,
                                           const MatX3d& de_reference,
                                           const Eigen::VectorXd& de_radius,
-                                          std::span<const std::uint8_t> on_boundary);
+                                          std::span<const std::uint8_t> on_boundary,
+                                          bool check_unmatched = true);
 
 } // namespace fdem

@@ -219,6 +219,32 @@ void DemModel::set_velocity_field(const std::vector<Index>& set,
   });
 }
 
+void DemModel::set_densities(const Eigen::VectorXd& density) {
+  if (steps_ > 0)
+    throw_runtime("set_densities: the DEM model has already taken ", steps_, " steps");
+  if (density.size() != num_particles())
+    throw_input("set_densities: ", density.size(), " densities for ", num_particles(),
+                " particles");
+  for (Index p = 0; p < num_particles(); ++p)
+    if (!(density[p] > 0.0) || !std::isfinite(density[p]))
+      throw_input("set_densities: particle ", p, " has density ", density[p], " (allowed > 0)");
+  state_.mass = density.array() * 4.0 / 3.0 * std::numbers::pi * state_.radius.array().cube();
+  state_.inertia = 0.4 * state_.mass.array() * state_.radius.array().square();
+  initialized_ = false;
+}
+
+void DemModel::set_velocities(const MatX3d& velocity, const MatX3d& angular_velocity) {
+  if (velocity.rows() != num_particles() || angular_velocity.rows() != num_particles())
+    throw_input("set_velocities: ", velocity.rows(), " velocities and ", angular_velocity.rows(),
+                " angular velocities for ", num_particles(), " particles");
+  if (!velocity.allFinite() || !angular_velocity.allFinite())
+    throw_input("set_velocities: non-finite velocity");
+  change_velocities(select_all(num_particles()), [&] {
+    state_.velocity = velocity;
+    state_.angular_velocity = angular_velocity;
+  });
+}
+
 void DemModel::set_configuration(const MatX3d& position, const std::vector<Quat>& orientation) {
   if (steps_ > 0)
     throw_runtime("set_configuration: the DEM model has already taken ", steps_, " steps");

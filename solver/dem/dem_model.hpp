@@ -140,6 +140,13 @@ public:
   // step; the beams keep their bonding state, so this loads them. Throws InputError for
   // wrong sizes and RuntimeError once stepping has started.
   void set_configuration(const MatX3d& position, const std::vector<Quat>& orientation);
+  // Per-particle density (DEs packed at different times each get the density that gives
+  // them the mass of what they replace); before the first step only.
+  void set_densities(const Eigen::VectorXd& density);
+  // Every particle's velocity and angular velocity at once, (N,3) each (a state transferred
+  // from another discretisation); like the other setters, once running the kinetic energy
+  // change counts as boundary work.
+  void set_velocities(const MatX3d& velocity, const MatX3d& angular_velocity);
 
   // Breaks beam b now (pre-cracks); its elastic energy counts as dissipated.
   void break_beam(Index b);

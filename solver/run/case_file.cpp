@@ -4,16 +4,52 @@
 
 namespace fdem {
 
+void NotchedPlateSection::declare(Section<NotchedPlateSection>& s) {
+  using S = NotchedPlateSection;
+  s.real("length", &S::length, 3.0, Range::positive(), "x, the loading direction [m]");
+  s.real("width", &S::width, 1.0, Range::positive(), "y [m]");
+  s.real("thickness", &S::thickness, 0.1, Range::positive(), "z [m]");
+  s.real("notch_depth", &S::notch_depth, 0.1, Range::positive(),
+         "along y from each notched edge [m]");
+  s.real("notch_width", &S::notch_width, 0.02, Range::positive(),
+         "along x, centred on length/2 [m]");
+  s.boolean("both_edges", &S::both_edges, true, "notches on both edges (false: one, from y = 0)");
+  s.real("element_size", &S::element_size, 0.1, Range::positive(),
+         "cell size away from the notch [m]");
+  s.real("notch_element_size", &S::notch_element_size, 0.1, Range::positive(),
+         "cell size at the notch faces [m]");
+  s.integer("layers", &S::layers, 1, Range::closed(1, 1000), "cells through the thickness");
+}
+
+void KalthoffSection::declare(Section<KalthoffSection>& s) {
+  using S = KalthoffSection;
+  s.real("length", &S::length, 0.1, Range::positive(), "x, from the impacted edge [m]");
+  s.real("height", &S::height, 0.1, Range::positive(), "y, from the symmetry plane [m]");
+  s.real("thickness", &S::thickness, 0.009, Range::positive(), "z [m]");
+  s.real("notch_offset", &S::notch_offset, 0.025, Range::positive(),
+         "y of the notch centre line [m]");
+  s.real("notch_length", &S::notch_length, 0.05, Range::positive(), "x of the notch tip [m]");
+  s.real("notch_width", &S::notch_width, 0.001, Range::positive(), "slot width along y [m]");
+  s.real("element_size", &S::element_size, 0.005, Range::positive(),
+         "cell size away from the notch [m]");
+  s.real("notch_element_size", &S::notch_element_size, 0.005, Range::positive(),
+         "cell size at the notch tip and flanks [m]");
+  s.integer("layers", &S::layers, 2, Range::closed(1, 1000), "cells through the thickness");
+}
+
 void MeshSection::declare(Section<MeshSection>& s) {
-  s.choice("source", &MeshSection::source, "box", {"box", "file"},
-           "box: a structured block; file: a Gmsh mesh");
+  s.choice("source", &MeshSection::source, "box", {"box", "file", "notched_plate", "kalthoff"},
+           "box: a structured block; file: a Gmsh mesh; notched_plate: the paper's Figure 19 "
+           "specimen; kalthoff: the Kalthoff-Winkler half plate (Table 4)");
   s.string("file", &MeshSection::file, "", "file: Gmsh .msh (v2 or v4), relative to the case file");
   s.vec3("lo", &MeshSection::lo, {0, 0, 0}, Range::any(), "box: lower corner [m]");
   s.vec3("hi", &MeshSection::hi, {1, 1, 1}, Range::any(), "box: upper corner [m]");
   s.vec3("cells", &MeshSection::cells, {1, 1, 1}, Range::closed(1, 1e4),
          "box: elements along x, y, z (whole numbers)");
   s.choice("element", &MeshSection::element, "H8", {"H8", "T4"},
-           "box: hexahedra, or each hexahedron split into 6 tetrahedra");
+           "box and generators: hexahedra, or each hexahedron split into 6 tetrahedra");
+  s.section("notched_plate", &MeshSection::notched_plate, "notched_plate: its dimensions");
+  s.section("kalthoff", &MeshSection::kalthoff, "kalthoff: its dimensions");
 }
 
 void MaterialSection::declare(Section<MaterialSection>& s) {
@@ -57,6 +93,29 @@ void DeSection::declare(Section<DeSection>& s) {
   s.boolean("lever_arm", &DeSection::lever_arm, true,
             "couple the DE's point on the FE face (v + omega x d) instead of its centre "
             "(eq. 24 exactly: false)");
+}
+
+void RemeshSection::declare(Section<RemeshSection>& s) {
+  s.boolean("enabled", &RemeshSection::enabled, false,
+            "substitute FE by DE where the criterion is met during the run");
+  s.choice("criterion", &RemeshSection::criterion, "max_principal_strain",
+           {"max_principal_strain", "equivalent_strain", "max_principal_stress",
+            "strain_energy_density"},
+           "substitution criterion, max over an element's Gauss points (eq. 48, 50)");
+  s.real("threshold", &RemeshSection::threshold, 0.0, Range::non_negative(),
+         "criterion threshold (strain, Pa, or J/m^3); required > 0 when enabled");
+  s.integer("check_every", &RemeshSection::check_every, 1, Range::closed(1, 1e9),
+            "steps between criterion checks");
+  s.integer("grow_layers", &RemeshSection::grow_layers, 0, Range::closed(0, 100),
+            "grow each selection by this many element layers (the paper: 0)");
+  s.choice("coalescence", &RemeshSection::coalescence, "extend", {"extend", "repack"},
+           "a new region touching a DE region: extend (keep the old DEs and their broken beams, "
+           "pack the new elements, bond across the junction) or repack (the paper: repack the "
+           "merged region, interpolate the old DE fields; loses the crack)");
+  s.boolean("compatibility_correction", &RemeshSection::compatibility_correction, true,
+            "sec. 5.3: move the new interface DEs where the coupling expects them");
+  s.integer("max_events", &RemeshSection::max_events, 1000, Range::closed(0, 1e9),
+            "stop substituting after this many events");
 }
 
 void BoundarySection::declare(Section<BoundarySection>& s) {
@@ -112,10 +171,13 @@ void OutputSection::declare(Section<OutputSection>& s) {
 
 void CaseFile::declare(Section<CaseFile>& s) {
   s.string("title", &CaseFile::title, "", "free text, stored in the results");
+  s.vec3("initial_velocity", &CaseFile::initial_velocity, {0, 0, 0}, Range::any(),
+         "velocity of the whole body at t = 0 [m/s] (conditions override it where they act)");
   s.section("mesh", &CaseFile::mesh, required, "the FE mesh of the whole body");
   s.section("material", &CaseFile::material, required, "linear elastic material");
   s.section("time", &CaseFile::time, required, "time integration");
   s.section("de", &CaseFile::de, "discrete elements");
+  s.section("remesh", &CaseFile::remesh, "adaptive FE to DE substitution");
   s.list("boundary_conditions", &CaseFile::boundary_conditions,
          "kinematic conditions on FE nodes and DEs");
   s.list("probes", &CaseFile::probes, "interface displacement probes");

@@ -22,12 +22,30 @@ namespace fdem {
 template <class T>
 class Section;
 
+struct NotchedPlateSection {
+  double length = 3.0, width = 1.0, thickness = 0.1, notch_depth = 0.1, notch_width = 0.02;
+  bool both_edges = true;
+  double element_size = 0.1, notch_element_size = 0.1;
+  std::int64_t layers = 1;
+  static void declare(Section<NotchedPlateSection>& s);
+};
+
+struct KalthoffSection {
+  double length = 0.1, height = 0.1, thickness = 0.009, notch_offset = 0.025, notch_length = 0.05,
+         notch_width = 0.001;
+  double element_size = 0.005, notch_element_size = 0.005;
+  std::int64_t layers = 2;
+  static void declare(Section<KalthoffSection>& s);
+};
+
 struct MeshSection {
-  std::string source = "box"; // box | file
+  std::string source = "box"; // box | file | notched_plate | kalthoff
   std::string file;           // file: Gmsh .msh (v2 or v4), relative to the case file
   std::array<double, 3> lo{0, 0, 0}, hi{1, 1, 1};
   std::array<double, 3> cells{1, 1, 1}; // box: elements along x, y, z (whole numbers)
-  std::string element = "H8";           // box: H8 | T4
+  std::string element = "H8";           // box, generators: H8 | T4
+  NotchedPlateSection notched_plate;
+  KalthoffSection kalthoff;
   static void declare(Section<MeshSection>& s);
 };
 
@@ -57,6 +75,19 @@ struct DeSection {
   bool contact = true;
   bool lever_arm = true;
   static void declare(Section<DeSection>& s);
+};
+
+// Adaptive substitution (issue 8, sec. 3 and 5).
+struct RemeshSection {
+  bool enabled = false;
+  std::string criterion = "max_principal_strain";
+  double threshold = 0.0;
+  std::int64_t check_every = 1; // steps between criterion checks
+  std::int64_t grow_layers = 0;
+  std::string coalescence = "extend"; // extend | repack
+  bool compatibility_correction = true;
+  std::int64_t max_events = 1000;
+  static void declare(Section<RemeshSection>& s);
 };
 
 struct BoundarySection {
@@ -91,10 +122,12 @@ struct OutputSection {
 
 struct CaseFile {
   std::string title;
+  std::array<double, 3> initial_velocity{0, 0, 0}; // of the whole body at t = 0
   MeshSection mesh;
   MaterialSection material;
   TimeSection time;
   DeSection de;
+  RemeshSection remesh;
   std::vector<BoundarySection> boundary_conditions;
   std::vector<ProbeSection> probes;
   OutputSection output;

@@ -33,6 +33,8 @@ struct RunSummary {
   double wall_seconds = 0.0;
   double energy_balance_error = 0.0;
   Index n_fe = 0, n_de = 0, n_beams = 0, n_beams_broken = 0;
+  Index n_events = 0;
+  double worst_energy_jump = 0.0;
 };
 
 // InputError for a bad case (file:line for case-file problems, the section and name for

@@ -36,7 +36,7 @@ CaseRun run(const std::string& name) {
   r.time = Eigen::Map<const Eigen::VectorXd>(f.read_vector<double>("/history/time").data(),
                                              f.shape("/history/time")[0]);
   r.reaction = f.read_matrix<double, 3>("/history/reaction/clamp", h5::Dim("T"), h5::Dim(3));
-  if (f.exists("/history/series/interface_gap")) {
+  if (f.exists("/history/series/interface_centre_fe")) {
     r.gap = f.read_matrix<double>("/history/series/interface_gap", h5::Dim("T"), h5::Dim(2));
     r.probe_fe =
         f.read_matrix<double>("/history/series/interface_centre_fe", h5::Dim("T"), h5::Dim(3));

@@ -1,0 +1,922 @@
+#include "solver/run/simulation.hpp"
+
+#include "calibrate/reference_block.hpp"
+#include "shared/io/calibration_cache.hpp"
+#include "shared/mesh/generators.hpp"
+#include "shared/mesh/gmsh_reader.hpp"
+#include "shared/util/error.hpp"
+#include "shared/util/log.hpp"
+#include "solver/fem/central_difference.hpp"
+#include "solver/fem/deactivation.hpp"
+#include "solver/fem/gauss_fields.hpp"
+#include "solver/remesh/compatibility_correction.hpp"
+#include "solver/remesh/de_interpolation.hpp"
+#include "solver/remesh/field_transfer.hpp"
+#include "solver/remesh/substitution.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <set>
+
+namespace fdem {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RegionNotPackable : InputError {
+  using InputError::InputError;
+};
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Vec3 vec(const std::array<double, 3>& a) {
+  return Vec3(a[0], a[1], a[2]);
+}
+
+Box3 box_of(const std::array<double, 3>& lo, const std::array<double, 3>& hi) {
+  Box3 b;
+  b.lo = vec(lo);
+  b.hi = vec(hi);
+  return b;
+}
+
+VolumeMesh build_mesh(const MeshSection& m, const fs::path& case_dir) {
+  const ElementType type = m.element == "T4" ? ElementType::T4 : ElementType::H8;
+  if (m.source == "file") {
+    if (m.file.empty()) throw_input("mesh.file: required when mesh.source is file");
+    const fs::path p = fs::path(m.file).is_absolute() ? fs::path(m.file) : case_dir / m.file;
+    return read_gmsh(p);
+  }
+  if (m.source == "notched_plate") {
+    const NotchedPlateSection& n = m.notched_plate;
+    NotchedPlateSpec s;
+    s.length = n.length;
+    s.width = n.width;
+    s.thickness = n.thickness;
+    s.notch_depth = n.notch_depth;
+    s.notch_width = n.notch_width;
+    s.notch_both_edges = n.both_edges;
+    s.element_size = n.element_size;
+    s.notch_element_size = n.notch_element_size;
+    s.layers = n.layers;
+    s.type = type;
+    return make_notched_plate(s);
+  }
+  if (m.source == "kalthoff") {
+    const KalthoffSection& k = m.kalthoff;
+    KalthoffSpec s;
+    s.length = k.length;
+    s.height = k.height;
+    s.thickness = k.thickness;
+    s.notch_offset = k.notch_offset;
+    s.notch_length = k.notch_length;
+    s.notch_width = k.notch_width;
+    s.element_size = k.element_size;
+    s.notch_element_size = k.notch_element_size;
+    s.layers = k.layers;
+    s.type = type;
+    return make_kalthoff_half_plate(s);
+  }
+  std::array<Index, 3> n{};
+  for (int k = 0; k < 3; ++k) {
+    if (m.cells[k] != std::floor(m.cells[k]))
+      throw_input("mesh.cells: ", m.cells[k], " is not a whole number");
+    n[k] = static_cast<Index>(m.cells[k]);
+    if (!(m.hi[k] > m.lo[k]))
+      throw_input("mesh.hi: must exceed mesh.lo in every coordinate (", m.lo[k], " >= ", m.hi[k],
+                  ")");
+  }
+  return make_box(vec(m.lo), vec(m.hi), n, type);
+}
+
+std::array<bool, 3> components_of(const BoundarySection& b) {
+  std::array<bool, 3> c{false, false, false};
+  for (const std::string& s : b.components) {
+    if (s == "x")
+      c[0] = true;
+    else if (s == "y")
+      c[1] = true;
+    else if (s == "z")
+      c[2] = true;
+    else
+      throw_input("boundary condition '", b.name, "': component '", s, "' (allowed x, y, z)");
+  }
+  if (!c[0] && !c[1] && !c[2])
+    throw_input("boundary condition '", b.name, "': no component (allowed x, y, z)");
+  return c;
+}
+
+TimeFunction function_of(const BoundarySection& b) {
+  if (b.function == "ramp") {
+    if (!(b.t1 > b.t0))
+      throw_input("boundary condition '", b.name, "': ramp t1 = ", b.t1,
+                  " must exceed t0 = ", b.t0);
+    return TimeFunction::ramp(b.t0, b.t1, b.v0, b.v1);
+  }
+  if (b.function == "sinusoid")
+    return TimeFunction::sinusoid(b.amplitude, b.period, b.phase, b.offset);
+  if (b.function == "table") {
+    if (b.times.empty() || b.times.size() != b.values.size())
+      throw_input("boundary condition '", b.name, "': table needs as many values as times (",
+                  b.times.size(), " times, ", b.values.size(), " values, at least one)");
+    for (std::size_t k = 1; k < b.times.size(); ++k)
+      if (!(b.times[k] > b.times[k - 1]))
+        throw_input("boundary condition '", b.name, "': table times must increase (entry ", k, ")");
+    return TimeFunction::table(b.times, b.values);
+  }
+  return TimeFunction::constant(b.value);
+}
+
+NodeSelector node_selector_of(const BoundarySection& b) {
+  if (b.select == "plane") {
+    if (vec(b.normal).norm() == 0.0)
+      throw_input("boundary condition '", b.name, "': plane normal is zero");
+    return NodeSelector::on_plane(vec(b.point), vec(b.normal), b.tolerance);
+  }
+  if (b.select == "box") return NodeSelector::in_box(box_of(b.box_lo, b.box_hi), b.tolerance);
+  if (b.select == "group") return NodeSelector::named(b.group);
+  return NodeSelector::all_nodes();
+}
+
+BoundaryCondition fe_condition_of(const BoundarySection& b) {
+  const NodeSelector sel = node_selector_of(b);
+  if (b.kind == "symmetry") return BoundaryCondition::symmetry(b.name, sel, b.axis);
+  if (b.kind == "displacement")
+    return BoundaryCondition::displacement(b.name, sel, components_of(b), function_of(b));
+  if (b.kind == "velocity")
+    return BoundaryCondition::velocity(b.name, sel, components_of(b), function_of(b));
+  return BoundaryCondition::fixed(b.name, sel, components_of(b));
+}
+
+// DEs a condition holds: those whose surface reaches the plane or box (within the
+// tolerance); boundary DEs sit one radius inside the surface they were packed against.
+std::vector<Index> select_particles(const BoundarySection& b, const MatX3d& reference,
+                                    const Eigen::VectorXd& radius, double tol) {
+  std::vector<Index> out;
+  if (b.select == "group") return out; // mesh node groups name FE nodes only
+  const Vec3 n = vec(b.normal).normalized();
+  const Box3 box = box_of(b.box_lo, b.box_hi);
+  for (Index p = 0; p < reference.rows(); ++p) {
+    const Vec3 x = reference.row(p).transpose();
+    const double reach = 1.05 * radius[p] + tol;
+    bool take = false;
+    if (b.select == "all")
+      take = true;
+    else if (b.select == "plane")
+      take = std::abs((x - vec(b.point)).dot(n)) <= reach;
+    else
+      take = (x.array() >= box.lo.array() - reach).all() &&
+             (x.array() <= box.hi.array() + reach).all();
+    if (take) out.push_back(p);
+  }
+  return out;
+}
+
+KinematicBC de_condition_of(const BoundarySection& b, std::vector<Index> particles) {
+  KinematicBC bc(b.name, std::move(particles));
+  if (b.kind == "symmetry") {
+    bc.displacement(b.axis, TimeFunction::constant(0.0));
+    return bc;
+  }
+  const std::array<bool, 3> c = components_of(b);
+  if (b.kind == "fixed") {
+    for (int k = 0; k < 3; ++k)
+      if (c[k]) bc.displacement(k, TimeFunction::constant(0.0));
+    if (c[0] && c[1] && c[2]) bc.hold_rotation();
+    return bc;
+  }
+  const TimeFunction f = function_of(b);
+  for (int k = 0; k < 3; ++k)
+    if (c[k]) {
+      if (b.kind == "displacement")
+        bc.displacement(k, f);
+      else
+        bc.velocity(k, f);
+    }
+  return bc;
+}
+
+Index count_active(const FemState& s) {
+  return static_cast<Index>(std::count(s.element_active.begin(), s.element_active.end(), 1));
+}
+
+// ½ Σ m v² + ½ u·f_int of the active FE part as it is now (f_int recomputed).
+double fe_mechanical_energy(const FemModel& fe, FemState& fs) {
+  compute_internal_force(fe, fs);
+  double e = 0.0;
+  for (Index i = 0; i < fe.num_nodes(); ++i)
+    if (fs.node_active[static_cast<std::size_t>(i)])
+      e += 0.5 * fs.mass[i] * fs.v.row(i).squaredNorm() + 0.5 * fs.u.row(i).dot(fs.f_int.row(i));
+  return e;
+}
+
+// Junction bonds of the extend mode: pairs (old, new) within the packing's gap rule.
+std::vector<std::array<Index, 2>> junction_bonds(const MatX3d& x, const Eigen::VectorXd& r,
+                                                 const std::vector<Index>& old_candidates,
+                                                 const std::vector<Index>& new_candidates,
+                                                 double gap_factor) {
+  std::vector<std::array<Index, 2>> out;
+  const double r_max = r.maxCoeff();
+  const double cell = 2.0 * (1.0 + gap_factor) * r_max;
+  // A hash grid over the new candidates.
+  std::map<std::array<long, 3>, std::vector<Index>> grid;
+  auto key = [&](const Vec3& p) {
+    return std::array<long, 3>{static_cast<long>(std::floor(p.x() / cell)),
+                               static_cast<long>(std::floor(p.y() / cell)),
+                               static_cast<long>(std::floor(p.z() / cell))};
+  };
+  for (const Index j : new_candidates) grid[key(x.row(j).transpose())].push_back(j);
+  for (const Index i : old_candidates) {
+    const auto k = key(x.row(i).transpose());
+    for (long a = -1; a <= 1; ++a)
+      for (long b = -1; b <= 1; ++b)
+        for (long c = -1; c <= 1; ++c) {
+          const auto it = grid.find({k[0] + a, k[1] + b, k[2] + c});
+          if (it == grid.end()) continue;
+          for (const Index j : it->second)
+            if ((x.row(i) - x.row(j)).norm() <= (1.0 + gap_factor) * (r[i] + r[j]))
+              out.push_back({std::min(i, j), std::max(i, j)});
+        }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+} // namespace
+
+CookConfig Simulation::cook_config(std::uint64_t seed) const {
+  CookConfig cook;
+  cook.radii.kind = radius_kind_from_string(c_.de.radius_distribution);
+  cook.radii.mean = c_.de.radius_mean;
+  cook.radii.spread = c_.de.radius_spread;
+  cook.seed = seed;
+  cook.coordination = coordination_target_;
+  return cook;
+}
+
+Simulation::Simulation(CaseFile c, fs::path case_dir)
+    : c_(std::move(c)), case_dir_(std::move(case_dir)) {
+  {
+    std::vector<std::string> names;
+    for (const auto& b : c_.boundary_conditions) names.push_back(b.name);
+    for (const auto& p : c_.probes) names.push_back("probe " + p.name);
+    std::sort(names.begin(), names.end());
+    const auto dup = std::adjacent_find(names.begin(), names.end());
+    if (dup != names.end()) throw_input("boundary_conditions/probes: name '", *dup, "' used twice");
+  }
+  VolumeMesh mesh = build_mesh(c_.mesh, case_dir_);
+  std::vector<BoundaryCondition> fe_bcs;
+  for (const BoundarySection& b : c_.boundary_conditions) fe_bcs.push_back(fe_condition_of(b));
+  const MaterialSection& m = c_.material;
+  fe_density_ = m.density;
+  std::vector<InitialVelocity> initial;
+  if (vec(c_.initial_velocity).norm() > 0.0)
+    initial.push_back(InitialVelocity{NodeSelector::all_nodes(), vec(c_.initial_velocity)});
+  fe_ = make_fem_model(std::move(mesh), ElasticMaterial{m.young, m.poisson, m.density},
+                       std::move(fe_bcs), std::move(initial));
+  fs_ = make_state(fe_);
+  adjacency_ = build_face_adjacency(fe_.mesh);
+  element_region_.assign(static_cast<std::size_t>(fe_.num_elements()), -1);
+  fe_active_ = count_active(fs_);
+  pack_seed_ = static_cast<std::uint64_t>(c_.de.seed);
+
+  const bool needs_de = c_.de.initial_region != "none" || c_.remesh.enabled;
+  if (c_.remesh.enabled && !(c_.remesh.threshold > 0.0))
+    throw_input("remesh.threshold: required (> 0) when remesh.enabled is true");
+  if (needs_de) {
+    if (!(c_.de.radius_mean > 0.0))
+      throw_input("de.radius_mean: required (> 0) when there are DEs");
+    const DeSection& d = c_.de;
+    const fs::path cache_path = fs::path(d.calibration_cache).is_absolute()
+                                    ? fs::path(d.calibration_cache)
+                                    : case_dir_ / d.calibration_cache;
+    const CalibrationRecipe recipe = calibration::recipe_by_name(d.recipe);
+    if (recipe.radius_distribution != d.radius_distribution ||
+        std::abs(recipe.radius_spread - d.radius_spread) > 1e-12)
+      throw_input("de: radius_distribution ", d.radius_distribution, " and radius_spread ",
+                  d.radius_spread, " differ from recipe '", d.recipe, "' (",
+                  recipe.radius_distribution, ", ", recipe.radius_spread,
+                  "): the calibration would not apply");
+    const std::string key = calibration_key(recipe, d.nu_mu, m.young, m.poisson);
+    const CalibrationCache cache = CalibrationCache::open(cache_path);
+    const std::optional<CalibrationEntry> cal = cache.find(key);
+    if (!cal)
+      throw_input("de: no calibration for E = ", m.young, " Pa, nu = ", m.poisson, " (recipe ",
+                  d.recipe, ", nu_mu ", d.nu_mu, ") in ", cache_path.string(),
+                  "; run: calibrate --E ", m.young, " --nu ", m.poisson, " --recipe ", d.recipe,
+                  " --nu-mu ", d.nu_mu, " --cache ", cache_path.string());
+    coordination_target_ = cal->recipe.coordination_target;
+    de_params_.density = m.density; // replaced per particle (automatic density)
+    de_params_.beam = BeamMaterial{cal->E_mu, cal->nu_mu, cal->r_mu};
+    de_params_.contact = d.contact;
+    if (d.failure != "none") {
+      double threshold = d.failure_threshold;
+      if (threshold < 0.0) {
+        if (d.failure != "axial_strain" || !std::isfinite(cal->failure_strain))
+          throw_input("de.failure_threshold: required for failure ", d.failure,
+                      " (the calibration entry has no calibrated failure strain; run calibrate "
+                      "with --strength to add one)");
+        threshold = cal->failure_strain;
+      }
+      de_params_.failure = FailureCriterion::from_name(d.failure, threshold);
+    }
+    criterion_ = c_.remesh.enabled
+                     ? std::make_unique<SubstitutionCriterion>(SubstitutionCriterion::from_name(
+                           c_.remesh.criterion, c_.remesh.threshold))
+                     : nullptr;
+  }
+
+  if (c_.de.initial_region != "none") {
+    std::vector<Index> elements;
+    const Box3 box = box_of(c_.de.region_lo, c_.de.region_hi);
+    for (Index e = 0; e < fe_.num_elements(); ++e)
+      if (c_.de.initial_region == "all" || box.contains(element_centroid(fe_.mesh, e)))
+        elements.push_back(e);
+    if (elements.empty())
+      throw_input("de.region_lo/region_hi: the box [", box.lo.transpose(), "] - [",
+                  box.hi.transpose(), "] contains no element centroid");
+    substitute(elements, {}, 0.0, /*initial=*/true);
+  }
+
+  // Conditions that hold nothing in either part are mistakes.
+  for (std::size_t k = 0; k < c_.boundary_conditions.size(); ++k) {
+    bool fe_holds = false;
+    for (const ConstrainedDof& cd : fe_.constrained)
+      if (cd.condition == static_cast<int>(k) && fs_.node_active[static_cast<std::size_t>(cd.node)])
+        fe_holds = true;
+    const bool de_holds = de_ && de_bc_index_[k] >= 0;
+    if (!fe_holds && !de_holds)
+      throw_input("boundary condition '", c_.boundary_conditions[k].name,
+                  "': selects no node of an active element and no DE");
+  }
+  if (!c_.probes.empty() && !coupled())
+    throw_input("probes: '", c_.probes.front().name,
+                "' needs an FE-DE interface, and this case has none at the start");
+}
+
+Simulation::~Simulation() = default;
+
+double Simulation::dt_fe() const {
+  return fe_active_ > 0 ? critical_time_step(fe_, fs_) : std::numeric_limits<double>::infinity();
+}
+double Simulation::dt_de() const {
+  return de_ ? de_->critical_time_step() : std::numeric_limits<double>::infinity();
+}
+double Simulation::stable_step() const {
+  return c_.time.safety * std::min(dt_fe(), dt_de());
+}
+
+void Simulation::start(double dt) {
+  if (coupled()) start_coupled(fe_, fs_, *de_, coupling_, dt, work_);
+  if (de_) de_->prepare();
+}
+
+void Simulation::step(double dt) {
+  if (coupled())
+    coupled_step(fe_, fs_, *de_, coupling_, dt, dt, work_);
+  else if (de_)
+    de_->step(dt);
+  else
+    fdem::step(fe_, fs_, dt);
+  time_ += dt;
+}
+
+Simulation::DeArrays Simulation::current_de() const {
+  DeArrays a;
+  if (!de_) return a;
+  const ParticleState& ps = de_->particles();
+  a.reference = ps.reference;
+  a.position = ps.position;
+  a.velocity = ps.velocity;
+  a.angular_velocity = ps.angular_velocity;
+  a.radius = ps.radius;
+  a.on_boundary = de_->on_boundary();
+  a.orientation = ps.orientation;
+  a.pairs = de_->beams().pairs;
+  a.broken = de_->beams().broken;
+  a.region = de_region_;
+  a.density = ps.mass.array() / (4.0 / 3.0 * std::numbers::pi * ps.radius.array().cube());
+  return a;
+}
+
+void Simulation::install_de(DeArrays a, bool strict_interface) {
+  // The old model's budget stays in the run's books.
+  if (de_) {
+    const DemEnergies& e = de_->energies();
+    retired_dissipated_ += e.dissipated();
+    retired_external_ += e.external_work() - e.work_coupling;
+    retired_coupling_ += e.work_coupling;
+    retired_residual_ += de_->energy_balance_residual();
+  }
+  de_ = std::make_unique<DemModel>(a.reference, a.radius, a.pairs, de_params_, a.on_boundary);
+  de_->set_densities(a.density);
+  for (Index b = 0; b < static_cast<Index>(a.broken.size()); ++b)
+    if (a.broken[static_cast<std::size_t>(b)]) de_->break_beam(b);
+  de_->set_configuration(a.position, a.orientation);
+  de_->set_velocities(a.velocity, a.angular_velocity);
+  de_region_ = std::move(a.region);
+
+  const double diag = mesh_bbox(fe_.mesh).size().norm();
+  de_bc_index_.clear();
+  for (const BoundarySection& b : c_.boundary_conditions) {
+    const double tol = b.tolerance > 0 ? b.tolerance : 1e-9 * diag;
+    std::vector<Index> parts = select_particles(b, a.reference, a.radius, tol);
+    de_bc_index_.push_back(
+        parts.empty() ? -1 : de_->add_boundary_condition(de_condition_of(b, std::move(parts))));
+  }
+
+  fe_active_ = count_active(fs_);
+  coupling_ = LagrangeCoupling();
+  if (fe_active_ > 0) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<Index> de_elements;
+    for (Index e = 0; e < fe_.num_elements(); ++e)
+      if (element_region_[static_cast<std::size_t>(e)] >= 0) de_elements.push_back(e);
+    CouplingInterface iface =
+        find_coupling_interface(fe_.mesh, adjacency_, de_elements, fs_.element_active, a.reference,
+                                a.radius, de_->on_boundary(), strict_interface);
+    log::info("coupling: ", iface.points.size(), " DEs on ", iface.coupling_faces, " FE faces (",
+              iface.coupling_faces_without_point, " faces without a DE)");
+    coupling_ = LagrangeCoupling(std::move(iface), fe_, fs_, *de_, c_.de.lever_arm);
+    coupling_seconds_ += seconds_since(t0);
+  }
+}
+
+EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
+                                   const std::vector<Index>& merged_regions, double dt,
+                                   bool initial) {
+  const auto t_all = std::chrono::steady_clock::now();
+  EventRecord rec;
+  rec.time = time_;
+  const bool repack = c_.remesh.coalescence == "repack" && !merged_regions.empty();
+  const std::set<Index> merged(merged_regions.begin(), merged_regions.end());
+
+  // What to pack: the new elements, and in repack mode the merged regions' elements too.
+  std::vector<Index> pack_elements = new_elements;
+  if (repack)
+    for (Index e = 0; e < fe_.num_elements(); ++e)
+      if (merged.count(element_region_[static_cast<std::size_t>(e)])) pack_elements.push_back(e);
+  std::sort(pack_elements.begin(), pack_elements.end());
+
+  const double energy_before = fe_mechanical_energy(fe_, fs_) +
+                               (de_ ? de_->energies().kinetic() + de_->energies().elastic() : 0.0);
+  DeArrays old = current_de();
+
+  auto t0 = std::chrono::steady_clock::now();
+  std::optional<PackedRegion> packed;
+  try {
+    CookConfig cook = cook_config(pack_seed_++);
+    // Extending a region: the new part is bonded with the gap factor of the packings
+    // before it, inside and across the junction ("the same rule as inside"); a small new
+    // part alone could not reach the target coordination (its surface dominates), and the
+    // junction bonds supply what its wall layer lacks.
+    if (!repack && !merged.empty() && bond_gap_factor_ > 0.0)
+      cook.bond_gap_factor = bond_gap_factor_;
+    packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
+                         initial ? "de.initial_region" : "substitution");
+  } catch (const std::runtime_error& e) {
+    // Too thin for the particles, or a relaxation that did not converge: nothing has
+    // changed yet, so the caller may grow the region and retry (with the next seed).
+    if (initial) throw;
+    throw RegionNotPackable(e.what());
+  }
+  PackedRegion& region = *packed;
+  if (bond_gap_factor_ <= 0.0 || repack || merged.empty())
+    bond_gap_factor_ = std::max(bond_gap_factor_, region.report.quality.gap_factor);
+  for (const auto& w : region.report.warnings) log::warn(w);
+  rec.seconds_packing = seconds_since(t0);
+  pack_seconds_ += rec.seconds_packing;
+  const Packing& pk = region.packing;
+  const Index n_new = pk.num_particles();
+
+  // Fields of the new DEs: from the FE, or in repack mode from the old DEs for those in
+  // the old regions' elements.
+  t0 = std::chrono::steady_clock::now();
+  TransferredFields tf = transfer_from_fe(fe_, fs_, pack_elements, pk.position);
+  if (repack) {
+    std::vector<Index> from_de;
+    for (Index p = 0; p < n_new; ++p)
+      if (merged.count(
+              element_region_[static_cast<std::size_t>(tf.element[static_cast<std::size_t>(p)])]))
+        from_de.push_back(p);
+    std::vector<Index> old_ids;
+    for (Index q = 0; q < static_cast<Index>(old.region.size()); ++q)
+      if (merged.count(old.region[static_cast<std::size_t>(q)])) old_ids.push_back(q);
+    if (!from_de.empty() && old_ids.size() >= 4) {
+      MatX3d old_ref(static_cast<Index>(old_ids.size()), 3),
+          query(static_cast<Index>(from_de.size()), 3);
+      Eigen::MatrixXd values(static_cast<Index>(old_ids.size()), 12);
+      for (std::size_t k = 0; k < old_ids.size(); ++k) {
+        const Index q = old_ids[k];
+        old_ref.row(static_cast<Index>(k)) = old.reference.row(q);
+        values.row(static_cast<Index>(k)) << old.position.row(q) - old.reference.row(q),
+            old.velocity.row(q),
+            rotation_vector_from_quat(old.orientation[static_cast<std::size_t>(q)]).transpose(),
+            old.angular_velocity.row(q);
+      }
+      for (std::size_t k = 0; k < from_de.size(); ++k)
+        query.row(static_cast<Index>(k)) = pk.position.row(from_de[k]);
+      const DeInterpolator interp(old_ref);
+      const Eigen::MatrixXd v = interpolate(interp.weights(query), values);
+      for (std::size_t k = 0; k < from_de.size(); ++k) {
+        const Index p = from_de[k];
+        tf.displacement.row(p) = v.row(static_cast<Index>(k)).segment<3>(0);
+        tf.velocity.row(p) = v.row(static_cast<Index>(k)).segment<3>(3);
+        tf.orientation[static_cast<std::size_t>(p)] =
+            quat_from_rotation_vector(v.row(static_cast<Index>(k)).segment<3>(6).transpose());
+        tf.angular_velocity.row(p) = v.row(static_cast<Index>(k)).segment<3>(9);
+      }
+    }
+  }
+  rec.seconds_transfer = seconds_since(t0);
+
+  // Momentum: the new DEs carry exactly what they replace (FE shares of the replaced
+  // elements at v^{n+1}, and in repack mode the dropped DEs).
+  const Eigen::VectorXd new_mass =
+      region.density * 4.0 / 3.0 * std::numbers::pi * pk.radius.array().cube();
+  Vec3 p_replaced = Vec3::Zero();
+  const int npe = fe_.nodes_per_element;
+  for (const Index e : new_elements)
+    for (int a = 0; a < npe; ++a)
+      p_replaced += fe_.element_node_mass[static_cast<std::size_t>(e * npe + a)] *
+                    fs_.v.row(fe_.mesh.elements(e, a)).transpose();
+  if (repack)
+    for (Index q = 0; q < static_cast<Index>(old.region.size()); ++q)
+      if (merged.count(old.region[static_cast<std::size_t>(q)]))
+        p_replaced += old.density[q] * 4.0 / 3.0 * std::numbers::pi * std::pow(old.radius[q], 3) *
+                      old.velocity.row(q).transpose();
+  Vec3 p_new = Vec3::Zero();
+  for (Index p = 0; p < n_new; ++p) p_new += new_mass[p] * tf.velocity.row(p).transpose();
+  const Vec3 dv = (p_replaced - p_new) / new_mass.sum();
+  for (Index p = 0; p < n_new; ++p) tf.velocity.row(p) += dv.transpose();
+
+  // The new region id: the lowest of the merged ones, or a fresh one.
+  const Index region_id = merged.empty() ? next_region_++ : *merged.begin();
+  for (const Index e : pack_elements) element_region_[static_cast<std::size_t>(e)] = region_id;
+  for (Index e = 0; e < fe_.num_elements(); ++e)
+    if (merged.count(element_region_[static_cast<std::size_t>(e)]))
+      element_region_[static_cast<std::size_t>(e)] = region_id;
+
+  // The combined DE arrays: kept old DEs, then the new ones.
+  DeArrays all;
+  std::vector<Index> keep, old_to_new(static_cast<std::size_t>(old.radius.size()), -1);
+  for (Index q = 0; q < old.radius.size(); ++q)
+    if (!repack || !merged.count(old.region[static_cast<std::size_t>(q)])) {
+      old_to_new[static_cast<std::size_t>(q)] = static_cast<Index>(keep.size());
+      keep.push_back(q);
+    }
+  const Index n_keep = static_cast<Index>(keep.size()), n_all = n_keep + n_new;
+  all.reference.resize(n_all, 3);
+  all.position.resize(n_all, 3);
+  all.velocity.resize(n_all, 3);
+  all.angular_velocity.resize(n_all, 3);
+  all.radius.resize(n_all);
+  all.density.resize(n_all);
+  all.on_boundary.resize(static_cast<std::size_t>(n_all));
+  all.orientation.resize(static_cast<std::size_t>(n_all));
+  all.region.resize(static_cast<std::size_t>(n_all));
+  for (Index k = 0; k < n_keep; ++k) {
+    const Index q = keep[static_cast<std::size_t>(k)];
+    all.reference.row(k) = old.reference.row(q);
+    all.position.row(k) = old.position.row(q);
+    all.velocity.row(k) = old.velocity.row(q);
+    all.angular_velocity.row(k) = old.angular_velocity.row(q);
+    all.radius[k] = old.radius[q];
+    all.density[k] = old.density[q];
+    all.on_boundary[static_cast<std::size_t>(k)] = old.on_boundary[static_cast<std::size_t>(q)];
+    all.orientation[static_cast<std::size_t>(k)] = old.orientation[static_cast<std::size_t>(q)];
+    const Index r = old.region[static_cast<std::size_t>(q)];
+    all.region[static_cast<std::size_t>(k)] = merged.count(r) ? region_id : r;
+  }
+  for (Index p = 0; p < n_new; ++p) {
+    const Index k = n_keep + p;
+    all.reference.row(k) = pk.position.row(p);
+    all.position.row(k) = pk.position.row(p) + tf.displacement.row(p);
+    all.velocity.row(k) = tf.velocity.row(p);
+    all.angular_velocity.row(k) = tf.angular_velocity.row(p);
+    all.radius[k] = pk.radius[p];
+    all.density[k] = region.density;
+    all.on_boundary[static_cast<std::size_t>(k)] = pk.on_boundary[static_cast<std::size_t>(p)];
+    all.orientation[static_cast<std::size_t>(k)] = tf.orientation[static_cast<std::size_t>(p)];
+    all.region[static_cast<std::size_t>(k)] = region_id;
+  }
+  std::vector<std::array<Index, 2>> pairs;
+  std::vector<std::uint8_t> broken;
+  for (Index b = 0; b < old.pairs.rows(); ++b) {
+    const Index i = old_to_new[static_cast<std::size_t>(old.pairs(b, 0))];
+    const Index j = old_to_new[static_cast<std::size_t>(old.pairs(b, 1))];
+    if (i < 0 || j < 0) continue;
+    pairs.push_back({i, j});
+    broken.push_back(old.broken[static_cast<std::size_t>(b)]);
+  }
+  for (Index b = 0; b < pk.num_bonds(); ++b) {
+    pairs.push_back({n_keep + pk.pairs(b, 0), n_keep + pk.pairs(b, 1)});
+    broken.push_back(0);
+  }
+  Index junction = 0;
+  if (!repack && !merged.empty()) {
+    // Extend: bond old and new DEs across the junction by the packing's own rule.
+    Box3 reach;
+    for (Index p = 0; p < n_new; ++p) reach.extend(pk.position.row(p).transpose());
+    const double margin = 3.0 * all.radius.maxCoeff();
+    std::vector<Index> old_c, new_c;
+    for (Index k = 0; k < n_keep; ++k)
+      if (all.on_boundary[static_cast<std::size_t>(k)] &&
+          (all.reference.row(k).transpose().array() >= reach.lo.array() - margin).all() &&
+          (all.reference.row(k).transpose().array() <= reach.hi.array() + margin).all())
+        old_c.push_back(k);
+    for (Index p = 0; p < n_new; ++p)
+      if (pk.on_boundary[static_cast<std::size_t>(p)]) new_c.push_back(n_keep + p);
+    for (const auto& pr : junction_bonds(all.reference, all.radius, old_c, new_c,
+                                         region.report.quality.gap_factor)) {
+      pairs.push_back(pr);
+      broken.push_back(0);
+      ++junction;
+    }
+  }
+  all.pairs.resize(static_cast<Index>(pairs.size()), 2);
+  for (std::size_t b = 0; b < pairs.size(); ++b)
+    all.pairs.row(static_cast<Index>(b)) << pairs[b][0], pairs[b][1];
+  all.broken = std::move(broken);
+
+  // Remove the replaced elements, then install the new DE model and its coupling.
+  deactivate_elements(fe_, fs_, new_elements);
+  t0 = std::chrono::steady_clock::now();
+  const double coupling_before = coupling_seconds_;
+  const DeArrays installed = all;
+  install_de(std::move(all), initial);
+  rec.seconds_factorisation = coupling_seconds_ - coupling_before;
+  if (c_.remesh.compatibility_correction && coupling_.num_points() > 0) {
+    t0 = std::chrono::steady_clock::now();
+    correct_new_des(installed, n_keep);
+    rec.seconds_correction = seconds_since(t0);
+  }
+  if (!initial) start(dt);
+  (void)t0;
+
+  rec.elements_removed = static_cast<Index>(new_elements.size());
+  rec.des_added = n_new;
+  rec.beams_added = pk.num_bonds() + junction;
+  const double energy_after =
+      fe_mechanical_energy(fe_, fs_) + de_->energies().kinetic() + de_->energies().elastic();
+  rec.energy_jump = energy_before > 0 ? (energy_after - energy_before) / energy_before : 0.0;
+  if (!initial) {
+    ++num_events_;
+    event_times_.push_back(time_);
+    worst_energy_jump_ = std::max(worst_energy_jump_, std::abs(rec.energy_jump));
+  }
+  log::info(initial ? "initial DE region: " : "substitution at t = ",
+            initial ? "" : std::to_string(time_), initial ? "" : " s: ", new_elements.size(),
+            " elements -> ", n_new, " DEs, ", rec.beams_added, " beams (", junction,
+            " across the junction), merged regions ", merged_regions.size(),
+            repack ? " (repacked)" : "", ", energy jump ", rec.energy_jump, ", ",
+            seconds_since(t_all), " s");
+  return rec;
+}
+
+void Simulation::correct_new_des(const DeArrays& a, Index first_new) {
+  const Index n = a.radius.size();
+  const std::vector<Quat> identity(static_cast<std::size_t>(n), Quat::Identity());
+  CompatibilityInput in;
+  in.reference = &a.reference;
+  in.orientation0 = &identity;
+  in.beams = &de_->beams();
+  in.movable.assign(static_cast<std::size_t>(n), 0);
+  for (Index p = first_new; p < n; ++p) in.movable[static_cast<std::size_t>(p)] = 1;
+  MatX3d u = a.position - a.reference, theta(n, 3);
+  for (Index p = 0; p < n; ++p)
+    theta.row(p) =
+        rotation_vector_from_quat(a.orientation[static_cast<std::size_t>(p)]).transpose();
+  MatX3d v = a.velocity, w = a.angular_velocity;
+  std::vector<std::pair<Vec3, Vec3>> targets;
+  for (const CouplingPoint& cp : coupling_.interface().points) {
+    if (!in.movable[static_cast<std::size_t>(cp.particle)]) continue;
+    const Vec3 d =
+        c_.de.lever_arm ? Vec3(cp.point - a.reference.row(cp.particle).transpose()) : Vec3::Zero();
+    Vec3 uf = Vec3::Zero(), vf = Vec3::Zero();
+    for (int k = 0; k < cp.num_nodes; ++k) {
+      uf += cp.shape[k] * fs_.u.row(cp.nodes[k]).transpose();
+      vf += cp.shape[k] * fs_.v.row(cp.nodes[k]).transpose();
+    }
+    in.coupled.push_back(cp.particle);
+    targets.emplace_back(uf - theta.row(cp.particle).transpose().cross(d),
+                         vf - w.row(cp.particle).transpose().cross(d));
+  }
+  in.target_displacement.resize(static_cast<Index>(targets.size()), 3);
+  in.target_velocity.resize(static_cast<Index>(targets.size()), 3);
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    in.target_displacement.row(static_cast<Index>(k)) = targets[k].first.transpose();
+    in.target_velocity.row(static_cast<Index>(k)) = targets[k].second.transpose();
+  }
+  const CompatibilityResult r = correct_compatibility(in, u, theta, v, w);
+  if (!r.solved) {
+    log::warn("compatibility correction skipped: part of the new DEs is tied to no coupled DE");
+    return;
+  }
+  std::vector<Quat> q(static_cast<std::size_t>(n));
+  for (Index p = 0; p < n; ++p)
+    q[static_cast<std::size_t>(p)] = quat_from_rotation_vector(theta.row(p).transpose());
+  de_->set_configuration(a.reference + u, q);
+  de_->set_velocities(v, w);
+  log::info("compatibility correction: ", in.coupled.size(), " coupled DEs moved by up to ",
+            r.max_coupled_change, " m, the others by up to ", r.max_change, " m");
+}
+
+EventRecord Simulation::substitute_now(std::span<const Index> elements, double dt) {
+  SelectionRule rule;
+  rule.grow_layers = static_cast<int>(c_.remesh.grow_layers);
+  const std::vector<RegionPlan> plans =
+      select_regions(fe_.mesh, adjacency_, elements, fs_.element_active, element_region_, rule);
+  if (plans.size() != 1)
+    throw_input("substitute_now: the ", elements.size(), " elements form ", plans.size(),
+                " regions (allowed: one)");
+  return substitute(plans.front().new_elements, plans.front().merged_regions, dt, false);
+}
+
+std::vector<EventRecord> Simulation::remesh_if_needed(double dt) {
+  std::vector<EventRecord> out;
+  if (!criterion_ || fe_active_ == 0) return out;
+  for (int round = 0; round < 16 && num_events_ < c_.remesh.max_events; ++round) {
+    const std::vector<Index> seeds = criterion_->elements_meeting(fe_, fs_);
+    if (seeds.empty()) break;
+    // A region thinner than the particles cannot be packed: grow it by one layer at a time
+    // (elements smaller than the DEs, at a notch for instance).
+    constexpr int kMaxExtraLayers = 4;
+    for (int extra = 0;; ++extra) {
+      SelectionRule rule;
+      rule.grow_layers = static_cast<int>(c_.remesh.grow_layers) + extra;
+      const std::vector<RegionPlan> plans =
+          select_regions(fe_.mesh, adjacency_, seeds, fs_.element_active, element_region_, rule);
+      if (plans.empty()) return out;
+      try {
+        out.push_back(
+            substitute(plans.front().new_elements, plans.front().merged_regions, dt, false));
+        break;
+      } catch (const RegionNotPackable& e) {
+        if (extra == kMaxExtraLayers)
+          throw_runtime("substitution at t = ", time_, " s: the region of ",
+                        plans.front().new_elements.size(),
+                        " elements cannot be packed even grown by ", extra, " layers: ", e.what());
+        log::info("region of ", plans.front().new_elements.size(), " elements not packable (",
+                  e.what(), "); growing it by one layer");
+      }
+    }
+    if (fe_active_ == 0) break;
+  }
+  return out;
+}
+
+EnergyBudget Simulation::budget() const {
+  EnergyBudget b;
+  if (fe_active_ > 0 || num_events_ > 0 || !de_) {
+    b.kinetic += fs_.energy.kinetic;
+    b.elastic += fs_.energy.strain;
+    b.external += fs_.energy.external_work - work_.fe;
+    b.residual -= fs_.energy.balance_residual();
+  }
+  b.dissipated = retired_dissipated_;
+  b.external += retired_external_;
+  b.coupling = retired_coupling_ + work_.fe;
+  b.residual += retired_residual_;
+  if (de_) {
+    const DemEnergies& e = de_->energies();
+    b.kinetic += e.kinetic();
+    b.elastic += e.elastic();
+    b.dissipated += e.dissipated();
+    b.external += e.external_work() - e.work_coupling;
+    b.coupling += e.work_coupling;
+    b.residual += de_->energy_balance_residual();
+  }
+  return b;
+}
+
+namespace {
+
+// The displacement of the material point X* of a coupled DE (its centre's displacement
+// plus the rotation of its lever arm d = X* − X) and the FE displacement at X*.
+Vec3 de_point_displacement(const DemModel& de, const CouplingPoint& cp) {
+  const ParticleState& ps = de.particles();
+  const Vec3 x0 = ps.reference.row(cp.particle).transpose();
+  const Vec3 d = cp.point - x0;
+  return ps.position.row(cp.particle).transpose() - x0 +
+         ps.orientation[static_cast<std::size_t>(cp.particle)] * d - d;
+}
+
+Vec3 fe_point_displacement(const FemState& fs, const CouplingPoint& cp) {
+  Vec3 u = Vec3::Zero();
+  for (int a = 0; a < cp.num_nodes; ++a) u += cp.shape[a] * fs.u.row(cp.nodes[a]).transpose();
+  return u;
+}
+
+} // namespace
+
+HistoryRow Simulation::history_row() const {
+  HistoryRow row;
+  row.time = time_;
+  const EnergyBudget b = budget();
+  row.energy_kinetic = b.kinetic;
+  row.energy_elastic = b.elastic;
+  row.energy_dissipated = b.dissipated;
+  row.work_external = b.external;
+  for (std::size_t k = 0; k < c_.boundary_conditions.size(); ++k) {
+    Vec3 r = Vec3::Zero();
+    if (fe_active_ > 0 && k < fs_.reaction.size()) r += fs_.reaction[k];
+    if (de_ && de_bc_index_[k] >= 0) r += de_->reaction(de_bc_index_[k]);
+    row.reaction.emplace_back(c_.boundary_conditions[k].name, r);
+  }
+  row.series.emplace_back("work_coupling", std::vector<double>{b.coupling});
+  row.series.emplace_back(
+      "fe_de_counts",
+      std::vector<double>{static_cast<double>(fe_active_),
+                          de_ ? static_cast<double>(de_->num_particles()) : 0.0,
+                          de_ ? static_cast<double>(de_->num_broken_beams()) : 0.0});
+  // Largest |u_FE(X*) − u_DE(X*)| over the coupled DEs, and the largest |u_FE(X*)|.
+  double gap = 0.0, scale = 0.0;
+  if (coupled())
+    for (const CouplingPoint& cp : coupling_.interface().points) {
+      const Vec3 uf = fe_point_displacement(fs_, cp);
+      gap = std::max(gap, (uf - de_point_displacement(*de_, cp)).norm());
+      scale = std::max(scale, uf.norm());
+    }
+  row.series.emplace_back("interface_gap", std::vector<double>{gap, scale});
+  for (const ProbeSection& p : c_.probes) {
+    // The coupled DE whose face point X* is nearest the probe: the paper's virtual points
+    // X*_m (DE side) and X*_M (FE side) of Figure 15 are the same material point seen
+    // from both sides.
+    Vec3 uf = Vec3::Zero(), ud = Vec3::Zero();
+    if (coupled() && coupling_.num_points() > 0) {
+      const auto& pts = coupling_.interface().points;
+      std::size_t best = 0;
+      for (std::size_t k = 1; k < pts.size(); ++k)
+        if ((pts[k].point - vec(p.point)).norm() < (pts[best].point - vec(p.point)).norm())
+          best = k;
+      uf = fe_point_displacement(fs_, pts[best]);
+      ud = de_point_displacement(*de_, pts[best]);
+    }
+    row.series.emplace_back(p.name + "_fe", std::vector<double>{uf.x(), uf.y(), uf.z()});
+    row.series.emplace_back(p.name + "_de", std::vector<double>{ud.x(), ud.y(), ud.z()});
+  }
+  return row;
+}
+
+FrameData Simulation::frame() const {
+  FrameData f;
+  f.time = time_;
+  f.fe_type = fe_.mesh.type;
+  if (fe_active_ > 0) {
+    const int npe = fe_.nodes_per_element;
+    std::vector<Index> compact(static_cast<std::size_t>(fe_.num_nodes()), -1);
+    std::vector<Index> nodes;
+    for (Index e = 0; e < fe_.num_elements(); ++e)
+      if (fs_.element_active[static_cast<std::size_t>(e)])
+        for (int a = 0; a < npe; ++a) {
+          const Index i = fe_.mesh.elements(e, a);
+          if (compact[static_cast<std::size_t>(i)] < 0) {
+            compact[static_cast<std::size_t>(i)] = 0;
+            nodes.push_back(i);
+          }
+        }
+    std::sort(nodes.begin(), nodes.end());
+    for (std::size_t k = 0; k < nodes.size(); ++k)
+      compact[static_cast<std::size_t>(nodes[k])] = static_cast<Index>(k);
+    f.fe_nodes.resize(static_cast<Index>(nodes.size()), 3);
+    f.fe_displacement.resize(static_cast<Index>(nodes.size()), 3);
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      f.fe_nodes.row(static_cast<Index>(k)) = fe_.mesh.nodes.row(nodes[k]);
+      f.fe_displacement.row(static_cast<Index>(k)) = fs_.u.row(nodes[k]);
+    }
+    const Eigen::VectorXd strain = element_max_principal_strain(fe_, fs_);
+    f.fe_elements.resize(fe_active_, npe);
+    f.fe_max_principal_strain.resize(fe_active_);
+    Index row = 0;
+    for (Index e = 0; e < fe_.num_elements(); ++e) {
+      if (!fs_.element_active[static_cast<std::size_t>(e)]) continue;
+      for (int a = 0; a < npe; ++a)
+        f.fe_elements(row, a) = compact[static_cast<std::size_t>(fe_.mesh.elements(e, a))];
+      f.fe_max_principal_strain[row] = strain[e];
+      ++row;
+    }
+  }
+  if (de_) {
+    const ParticleState& ps = de_->particles();
+    f.de_position = ps.position;
+    f.de_radius = ps.radius;
+    f.de_velocity = ps.velocity;
+    f.de_rotation.resize(ps.size(), 4);
+    for (Index p = 0; p < ps.size(); ++p) {
+      const Quat& q = ps.orientation[static_cast<std::size_t>(p)];
+      f.de_rotation.row(p) << q.w(), q.x(), q.y(), q.z();
+    }
+    f.beam_pairs = de_->beams().pairs;
+    f.beam_broken = de_->beams().broken;
+  }
+  return f;
+}
+
+} // namespace fdem

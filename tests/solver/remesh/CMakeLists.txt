@@ -1,0 +1,1 @@
+fdem_add_test(test_remesh SOURCES test_field_transfer.cpp test_de_interpolation.cpp test_substitution.cpp DEPS fdem_remesh fdem_io)

@@ -1,0 +1,174 @@
+// Substitution events (issue 8, sec. 3, 5) through the solver's Simulation: mass and
+// momentum across an event, a substitution inside a uniformly moving body changes
+// nothing, both coalescence modes on a two-event case, and the reduced notched plate
+// (data/cases/small/02_notched_plate.yaml) reaches its expected outcome.
+#include "shared/config/parameters.hpp"
+#include "shared/io/h5.hpp"
+#include "solver/run/run_case.hpp"
+#include "solver/run/simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+
+using namespace fdem;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kCases = fs::path(FDEM_DATA_DIR) / "cases";
+
+// A free 0.04 x 0.04 x 0.08 m steel block, 4 x 4 x 8 H8, remeshing armed but never
+// triggered by the criterion (events are scripted), moving uniformly.
+CaseFile block_case(const std::string& coalescence) {
+  CaseFile c;
+  c.mesh.source = "box";
+  c.mesh.lo = {0, 0, 0};
+  c.mesh.hi = {0.04, 0.04, 0.08};
+  c.mesh.cells = {4, 4, 8};
+  c.material = {200e9, 0.3, 8000};
+  c.time.end_time = 1e-4;
+  c.de.radius_mean = 2.5e-3;
+  c.de.calibration_cache = "calibrations.h5";
+  c.remesh.enabled = true;
+  c.remesh.threshold = 1.0; // never met
+  c.remesh.coalescence = coalescence;
+  c.initial_velocity = {1.0, -2.0, 3.0};
+  return c;
+}
+
+double total_mass(const Simulation& s) {
+  double m = fdem::total_mass(s.fe_state());
+  if (s.de()) m += s.de()->particles().mass.sum();
+  return m;
+}
+
+Vec3 total_momentum(const Simulation& s) {
+  Vec3 p = momentum(s.fe_state());
+  if (s.de()) p += s.de()->linear_momentum();
+  return p;
+}
+
+std::vector<Index> elements_in(const Simulation& s, double z_lo, double z_hi) {
+  std::vector<Index> out;
+  for (Index e = 0; e < s.fe().num_elements(); ++e) {
+    const double z = element_centroid(s.fe().mesh, e).z();
+    if (z > z_lo && z < z_hi && s.fe_state().element_active[static_cast<std::size_t>(e)])
+      out.push_back(e);
+  }
+  return out;
+}
+
+} // namespace
+
+TEST(RemeshEvent, UniformMotionMassAndMomentumAreUnchanged) {
+  Simulation sim(block_case("extend"), fs::path(FDEM_DATA_DIR));
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 10; ++k) sim.step(dt);
+  const double m0 = total_mass(sim);
+  const Vec3 p0 = total_momentum(sim);
+  const EventRecord ev = sim.substitute_now(elements_in(sim, 0.02, 0.05), dt);
+  EXPECT_EQ(ev.elements_removed, 48);
+  ASSERT_GT(ev.des_added, 100);
+  EXPECT_NEAR(total_mass(sim), m0, 1e-12 * m0);
+  EXPECT_LT((total_momentum(sim) - p0).norm(), 1e-12 * p0.norm());
+  // A uniformly moving body has no strain: the event must not create any.
+  const double dt2 = sim.stable_step();
+  sim.start(dt2);
+  for (int k = 0; k < 100; ++k) sim.step(dt2);
+  const Vec3 v(1.0, -2.0, 3.0);
+  double worst = 0;
+  for (Index p = 0; p < sim.de()->num_particles(); ++p)
+    worst = std::max(worst, (sim.de()->particles().velocity.row(p).transpose() - v).norm());
+  for (Index i = 0; i < sim.fe().num_nodes(); ++i)
+    if (sim.fe_state().node_active[static_cast<std::size_t>(i)])
+      worst = std::max(worst, (sim.fe_state().v.row(i).transpose() - v).norm());
+  EXPECT_LT(worst, 1e-9 * v.norm());
+  EXPECT_LT(sim.budget().elastic, 1e-12 * 0.5 * m0 * v.squaredNorm());
+  EXPECT_LT((total_momentum(sim) - p0).norm(), 1e-12 * p0.norm());
+}
+
+TEST(RemeshEvent, BothCoalescenceModesMergeNeighbouringRegions) {
+  for (const std::string mode : {"extend", "repack"}) {
+    Simulation sim(block_case(mode), fs::path(FDEM_DATA_DIR));
+    const double dt = sim.stable_step();
+    sim.start(dt);
+    sim.step(dt);
+    const double m0 = total_mass(sim);
+    const Vec3 p0 = total_momentum(sim);
+    sim.substitute_now(elements_in(sim, 0.02, 0.04), dt);
+    const Index n_first = sim.de()->num_particles();
+    const MatX3d first_reference = sim.de()->particles().reference;
+    sim.start(sim.stable_step());
+    sim.step(sim.stable_step());
+    // The second region touches the first across the face z = 0.04.
+    const EventRecord ev = sim.substitute_now(elements_in(sim, 0.04, 0.06), sim.stable_step());
+    std::set<Index> regions;
+    for (Index r : sim.element_region())
+      if (r >= 0) regions.insert(r);
+    EXPECT_EQ(regions.size(), 1u) << mode;
+    EXPECT_NEAR(total_mass(sim), m0, 1e-12 * m0) << mode;
+    EXPECT_LT((total_momentum(sim) - p0).norm(), 1e-10 * p0.norm()) << mode;
+    if (mode == "extend") {
+      // The old DEs are kept, in the same order, with their reference positions.
+      EXPECT_EQ(sim.de()->num_particles(), n_first + ev.des_added);
+      EXPECT_EQ(sim.de()->particles().reference.topRows(n_first), first_reference);
+      EXPECT_GT(ev.beams_added, 0);
+    } else {
+      // Repacked: the merged region is one new packing of twice the volume.
+      EXPECT_EQ(sim.de()->num_particles(), ev.des_added);
+      EXPECT_GT(ev.des_added, static_cast<Index>(1.5 * static_cast<double>(n_first)));
+    }
+  }
+}
+
+// The reduced notched plate: the first substitution comes before any beam breaks, more
+// follow and coalesce, and the crack runs across the ligament, perpendicular to the load.
+TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {
+  RunOptions o;
+  o.case_file = kCases / "small" / "02_notched_plate.yaml";
+  o.output = fs::path(FDEM_TEST_TMP) / "notched_plate_small";
+  const RunSummary s = run_case(o);
+  ASSERT_GE(s.n_events, 2);
+  const auto f = h5::File::open_read(o.output / "results.h5");
+  const std::vector<double> ev = f.read_vector<double>("/events/time");
+  const std::vector<double> t = f.read_vector<double>("/history/time");
+  const Eigen::MatrixXd counts =
+      f.read_matrix<double>("/history/series/fe_de_counts", h5::Dim("T"), h5::Dim(3));
+  for (std::size_t k = 0; k < t.size(); ++k)
+    if (t[k] <= ev.front()) {
+      EXPECT_EQ(counts(static_cast<Index>(k), 2), 0.0) << "t = " << t[k];
+    }
+  ASSERT_GT(s.n_beams_broken, 50);
+  // Broken-beam midpoints of the last frame: spread across the width (y), narrow in x,
+  // centred on the notches at x = 1.5 m.
+  const std::vector<std::string> frames = f.children("/frames");
+  std::string last = frames.front();
+  for (const auto& k : frames)
+    if (std::stoi(k) > std::stoi(last)) last = k;
+  const MatX3d x = f.read_matrix<double, 3>("/frames/" + last + "/de/position", h5::Dim("N"), 3);
+  const MatX2i pairs = f.read_matrix<Index, 2>("/frames/" + last + "/beams/pairs", h5::Dim("M"), 2);
+  const std::vector<std::uint8_t> broken =
+      f.read_vector<std::uint8_t>("/frames/" + last + "/beams/broken");
+  std::vector<Vec3> mid;
+  for (Index b = 0; b < pairs.rows(); ++b)
+    if (broken[static_cast<std::size_t>(b)])
+      mid.push_back(0.5 * (x.row(pairs(b, 0)) + x.row(pairs(b, 1))).transpose());
+  Vec3 mean = Vec3::Zero();
+  for (const Vec3& m : mid) mean += m / static_cast<double>(mid.size());
+  Mat3 cov = Mat3::Zero();
+  double y_lo = 1e9, y_hi = -1e9;
+  for (const Vec3& m : mid) {
+    cov += (m - mean) * (m - mean).transpose() / static_cast<double>(mid.size());
+    y_lo = std::min(y_lo, m.y());
+    y_hi = std::max(y_hi, m.y());
+  }
+  std::printf(
+      "crack: %zu broken beams, centre x = %.3f m, y from %.3f to %.3f m, sd x %.3f y %.3f\n",
+      mid.size(), mean.x(), y_lo, y_hi, std::sqrt(cov(0, 0)), std::sqrt(cov(1, 1)));
+  EXPECT_NEAR(mean.x(), 1.5, 0.3);
+  EXPECT_GT(y_hi - y_lo, 0.6);
+  EXPECT_GT(cov(1, 1), 2.0 * cov(0, 0));
+}
