@@ -1,13 +1,27 @@
 #!/usr/bin/env bash
-# The README's main job: installs what is missing, builds the release preset and
-# packs the shipped bracket shell. Results land in out/demo/ (open
-# out/demo/bracket.xdmf in ParaView).
+# The README's main job: installs what is missing (with the plotting packages), builds the
+# release preset, then runs
+#   1. the paper's coupled bar (sec. 6.1): FE only, DE only, half/half coupled, and plots
+#      the reaction histories and the interface displacements (out/demo/coupled_bar.png);
+#   2. the Kalthoff-Winkler impact (sec. 6.3) with adaptive FE -> DE substitution, and
+#      plots the FE/DE regions with the crack, the energy budget and the crack-angle fit
+#      (out/demo/kalthoff/figure_*.png).
+# Each run leaves results.h5, results.xdmf (open in ParaView) and summary.json in its
+# folder under out/demo/. Extra arguments go to every solver run (e.g. --threads 2).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
+scripts/install-deps.sh --figures
 cmake --preset release >/dev/null
 cmake --build --preset release
+solver=build/release/bin/solver
 mkdir -p out/demo
-build/release/bin/cooker --shell data/shells/bracket.stl --radius-mean 0.6e-3 \
-  --radius-spread 0.25 --seed 1 -o out/demo/bracket.h5 "$@"
-echo "demo: wrote out/demo/bracket.h5 and out/demo/bracket.xdmf"
+for run in 01_coupled_bar_fe 01_coupled_bar_de 01_coupled_bar; do
+  "$solver" run "data/cases/$run.yaml" -o "out/demo/$run" "$@"
+done
+/usr/bin/python3 scripts/plot_coupled_bar.py out/demo/01_coupled_bar out/demo/01_coupled_bar_fe \
+  out/demo/01_coupled_bar_de -o out/demo/coupled_bar.png --json out/demo/coupled_bar.json
+"$solver" run data/cases/03_kalthoff.yaml -o out/demo/kalthoff "$@"
+/usr/bin/python3 scripts/plot_case.py out/demo/kalthoff --crack-tip 0.05 0.025 --reaction impact \
+  --times 3e-5 6e-5 9e-5 --json out/demo/kalthoff/measured.json >/dev/null
+echo "demo: figures in out/demo/coupled_bar.png and out/demo/kalthoff/figure_*.png;"
+echo "      open out/demo/*/results.xdmf in ParaView"

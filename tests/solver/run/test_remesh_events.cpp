@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <set>
 
@@ -171,4 +173,33 @@ TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {
   EXPECT_NEAR(mean.x(), 1.5, 0.3);
   EXPECT_GT(y_hi - y_lo, 0.6);
   EXPECT_GT(cov(1, 1), 2.0 * cov(0, 0));
+}
+
+// The reduced Kalthoff-Winkler case: the first substitution happens at the notch tip and
+// not before the dilatational wave from the impacted edge can reach it.
+TEST(KalthoffCase, FirstSubstitutionAtTheTipAfterTheWaveArrives) {
+  RunOptions o;
+  o.case_file = kCases / "small" / "03_kalthoff.yaml";
+  o.output = fs::path(FDEM_TEST_TMP) / "kalthoff_small";
+  const RunSummary s = run_case(o);
+  ASSERT_GE(s.n_events, 1);
+  const auto f = h5::File::open_read(o.output / "results.h5");
+  const std::vector<double> ev = f.read_vector<double>("/events/time");
+  // c_d = sqrt((lambda + 2 mu) / rho); the impact edge x = 0 is 50 mm from the tip.
+  const double e = 190e9, nu = 0.3, rho = 8000;
+  const double cd = std::sqrt(e * (1 - nu) / ((1 + nu) * (1 - 2 * nu)) / rho);
+  EXPECT_GE(ev.front(), 0.05 / cd);
+  // The DEs of the first frame that has any are around the tip (x = 50, y = 25 mm).
+  std::vector<std::string> frames = f.children("/frames");
+  std::sort(frames.begin(), frames.end(),
+            [](const std::string& a, const std::string& b) { return std::stoi(a) < std::stoi(b); });
+  for (const std::string& k : frames) {
+    if (!f.exists("/frames/" + k + "/de/position")) continue;
+    const MatX3d x = f.read_matrix<double, 3>("/frames/" + k + "/de/position", h5::Dim("N"), 3);
+    const Vec3 c = x.colwise().mean().transpose();
+    std::printf("first DE frame %s: %lld DEs centred at (%.1f, %.1f) mm\n", k.c_str(),
+                static_cast<long long>(x.rows()), 1e3 * c.x(), 1e3 * c.y());
+    EXPECT_LT(std::hypot(c.x() - 0.05, c.y() - 0.025), 0.02);
+    break;
+  }
 }
