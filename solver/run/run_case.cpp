@@ -82,6 +82,20 @@ RunSummary run_case(const RunOptions& options) {
     const double h = std::min(dt, end_time - sim.time());
     sim.step(h);
     ++steps;
+    const bool last = sim.time() >= end_time * (1.0 - 1e-12);
+    if (steps % history_every == 0 || last) {
+      writer.add_history(sim.history_row());
+      const EnergyBudget b = sim.budget();
+      energy_scale = std::max({energy_scale, b.total(), std::abs(b.external)});
+      worst_residual = std::max(worst_residual, std::abs(b.residual));
+    }
+    if (frames > 0 && (last || sim.time() >= end_time * static_cast<double>(next_frame) /
+                                                 static_cast<double>(frames))) {
+      writer.add_frame(sim.frame());
+      ++next_frame;
+    }
+    // Events after the outputs: a row or frame then shows a consistent state (the FE's
+    // energies are those of its last step until the next one).
     if (cf.remesh.enabled && steps % cf.remesh.check_every == 0) {
       const std::vector<EventRecord> events = sim.remesh_if_needed(dt);
       for (const EventRecord& e : events) writer.add_event(e);
@@ -95,18 +109,6 @@ RunSummary run_case(const RunOptions& options) {
           sim.start(dt);
         }
       }
-    }
-    const bool last = sim.time() >= end_time * (1.0 - 1e-12);
-    if (steps % history_every == 0 || last) {
-      writer.add_history(sim.history_row());
-      const EnergyBudget b = sim.budget();
-      energy_scale = std::max({energy_scale, b.total(), std::abs(b.external)});
-      worst_residual = std::max(worst_residual, std::abs(b.residual));
-    }
-    if (frames > 0 && (last || sim.time() >= end_time * static_cast<double>(next_frame) /
-                                                 static_cast<double>(frames))) {
-      writer.add_frame(sim.frame());
-      ++next_frame;
     }
     bar.update(static_cast<std::int64_t>(1000.0 * sim.time() / end_time));
   }

@@ -831,6 +831,7 @@ HistoryRow Simulation::history_row() const {
     row.reaction.emplace_back(c_.boundary_conditions[k].name, r);
   }
   row.series.emplace_back("work_coupling", std::vector<double>{b.coupling});
+  row.series.emplace_back("energy_residual", std::vector<double>{b.residual});
   row.series.emplace_back(
       "fe_de_counts",
       std::vector<double>{static_cast<double>(fe_active_),

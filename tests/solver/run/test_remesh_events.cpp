@@ -134,6 +134,9 @@ TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {
   o.output = fs::path(FDEM_TEST_TMP) / "notched_plate_small";
   const RunSummary s = run_case(o);
   ASSERT_GE(s.n_events, 2);
+  // The energy budget closes through the events (the events' own jumps are reported
+  // apart, in /events/energy_jump).
+  EXPECT_LT(s.energy_balance_error, 5e-3);
   const auto f = h5::File::open_read(o.output / "results.h5");
   const std::vector<double> ev = f.read_vector<double>("/events/time");
   const std::vector<double> t = f.read_vector<double>("/history/time");
