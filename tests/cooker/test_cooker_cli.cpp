@@ -10,6 +10,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -77,8 +79,15 @@ TEST_P(CookerCliShell, WritesAReproduciblePackingAndItsXdmf) {
   ASSERT_EQ(run(args + " -o " + a.string()), 0);
   ASSERT_EQ(run(args + " --threads 1 -o " + b.string()), 0);
   EXPECT_TRUE(fs::exists(scratch(stem + "_a.xdmf")));
-  // Same seed, other thread count: the same content. (Not byte for byte: the
-  // HDF5 object headers carry modification times.)
+  // Same seed, other thread count: the same file, byte for byte (HDF5 object time
+  // tracking is off, shared/io/h5.cpp).
+  {
+    std::ifstream fa(a, std::ios::binary), fb(b, std::ios::binary);
+    const std::string ba((std::istreambuf_iterator<char>(fa)), std::istreambuf_iterator<char>());
+    const std::string bb((std::istreambuf_iterator<char>(fb)), std::istreambuf_iterator<char>());
+    EXPECT_FALSE(ba.empty());
+    EXPECT_TRUE(ba == bb) << "packing files differ";
+  }
   const Packing pa = read_packing(a), pb = read_packing(b);
   EXPECT_GT(pa.num_particles(), 100);
   EXPECT_GT(pa.num_bonds(), 2 * pa.num_particles());
