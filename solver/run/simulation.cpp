@@ -478,8 +478,19 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
     // junction bonds supply what its wall layer lacks.
     if (!repack && !merged.empty() && bond_gap_factor_ > 0.0)
       cook.bond_gap_factor = bond_gap_factor_;
-    packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
-                         initial ? "de.initial_region" : "substitution");
+    try {
+      packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
+                           initial ? "de.initial_region" : "substitution");
+    } catch (const RuntimeError& e) {
+      // The relaxation did not reach the overlap tolerance (narrow slots, sharp corners):
+      // once more, a little looser and with more sweeps.
+      log::info("packing: ", e.what(), "; retrying at a volume fraction ",
+                cook.volume_fraction - 0.02);
+      cook.volume_fraction -= 0.02;
+      cook.max_sweeps *= 2;
+      packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
+                           initial ? "de.initial_region" : "substitution");
+    }
   } catch (const std::runtime_error& e) {
     // Too thin for the particles, or a relaxation that did not converge: nothing has
     // changed yet, so the caller may grow the region and retry (with the next seed).
