@@ -8,8 +8,10 @@ Writes P_regions.png (FE elements and DEs in the x-y plane at the frames nearest
 chosen times, broken beams in red, like the paper's Figure 20), P_history.png (energy
 budget and the reaction of one boundary condition against time) and, with --crack-tip,
 P_crack.png with the crack angle: a total-least-squares line through the midpoints of
-the broken beams between R0 and R1 from the tip (default 5-30 mm), angle measured from
-the +x axis (the notch direction in the Kalthoff frame). Prints the numbers as JSON.
+the broken beams between R0 and R1 from the tip (default 5-30 mm) that belong to the
+crack starting at the tip (single linkage at --crack-link from the midpoints within R0
+of the tip; the fit over all midpoints in the window is reported too), angle measured
+from the +x axis (the notch direction in the Kalthoff frame). Prints the numbers as JSON.
 Uses the Debian python3-h5py / numpy / matplotlib (run with /usr/bin/python3).
 """
 import argparse
@@ -51,6 +53,23 @@ def crack_angle(mid, tip, r0, r1):
     return math.degrees(math.atan2(direction[1], direction[0])), len(sel)
 
 
+def tip_cluster(mid, tip, link, seed_radius):
+    """Broken-beam midpoints connected to the tip: single linkage at distance `link`,
+    starting from those within `seed_radius` of the tip."""
+    if len(mid) == 0:
+        return mid
+    p = mid[:, :2]
+    d_tip = np.linalg.norm(p - tip[None, :], axis=1)
+    member = d_tip <= seed_radius
+    frontier = list(np.nonzero(member)[0])
+    while frontier:
+        i = frontier.pop()
+        near = np.nonzero((np.linalg.norm(p - p[i][None, :], axis=1) <= link) & ~member)[0]
+        member[near] = True
+        frontier.extend(near.tolist())
+    return mid[member]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run")
@@ -59,6 +78,8 @@ def main():
     ap.add_argument("--crack-tip", type=float, nargs=2, default=None)
     ap.add_argument("--crack-window", type=float, nargs=2, default=[0.005, 0.03])
     ap.add_argument("--reaction", default=None)
+    ap.add_argument("--crack-link", type=float, default=0.003,
+                    help="single-linkage distance of the tip's crack cluster [m]")
     ap.add_argument("--json", default=None)
     a = ap.parse_args()
     prefix = a.out_prefix or f"{a.run}/figure"
@@ -88,8 +109,14 @@ def main():
         if a.crack_tip is not None:
             tip = np.array(a.crack_tip)
             ang, n = crack_angle(mid, tip, a.crack_window[0], a.crack_window[1])
+            out["crack_angle_all_points_deg"] = ang
+            out["crack_points_all"] = n
+            # The crack that starts at the tip: broken beams connected to it.
+            cluster = tip_cluster(mid, tip, a.crack_link, a.crack_window[0])
+            ang, n = crack_angle(cluster, tip, a.crack_window[0], a.crack_window[1])
             out["crack_angle_deg"] = ang
             out["crack_points"] = n
+            out["crack_cluster_size"] = int(len(cluster))
             # Crack-tip speed: farthest broken midpoint from the tip per frame.
             reach = []
             for t, k in fr:
