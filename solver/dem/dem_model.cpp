@@ -818,7 +818,9 @@ void DemModel::end_step() {
   const double supplied = input_scale_ + std::abs(energies_.work_loads) +
                           std::abs(energies_.work_boundary) + std::abs(energies_.work_coupling) +
                           load_offset;
-  if (!std::isfinite(mechanical) || mechanical > 10.0 * supplied)
+  // The absolute floor keeps round-off-sized energies (a coupled region reached by an FE
+  // precursor of 1e-160 m/s while no work has been counted yet) from tripping the check.
+  if (!std::isfinite(mechanical) || mechanical > 10.0 * supplied + 1e-30)
     throw_runtime("DEM integration unstable at step ", steps_, " (t = ", time_,
                   " s): mechanical energy ", mechanical, " J exceeds 10x the ", supplied,
                   " J supplied; dt = ", dt, " s, critical estimate ", critical_time_step(), " s");
