@@ -9,6 +9,12 @@ function(fdem_target_warnings target)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
     target_compile_options(${target} PRIVATE -Wno-restrict)
   endif()
+  # With -fsanitize, GCC's -Wmaybe-uninitialized reports std::optional<std::variant>
+  # members of the config declarations as uninitialized (the sanitizer instrumentation
+  # defeats its flow analysis; GCC documents the warning as prone to false positives).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+  endif()
   if(FDEM_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -1,7 +1,8 @@
 // FE–DE coupling (sec. 4) on a small bar whose lower half is DE and upper half FE:
 // interface geometry, the algebra of C and L, and the physics of the coupled step
 // (translation and rotation pass unchanged, momentum is conserved, the constraint holds
-// every step, coupling forces do no net work, a slow stretch reaches the uniform state).
+// every step, coupling forces do no net work and the energy of the whole balances).
+#include "../shipped_calibration.hpp"
 #include "shared/io/calibration_cache.hpp"
 #include "shared/mesh/generators.hpp"
 #include "shared/util/error.hpp"
@@ -24,13 +25,7 @@ constexpr double kE = 200e9, kNu = 0.3, kRho = 8000.0;
 constexpr double kSide = 0.01, kLength = 0.03, kMid = 0.015;
 
 CalibrationEntry calibration_200gpa() {
-  const auto cache =
-      CalibrationCache::open(std::filesystem::path(FDEM_DATA_DIR) / "calibrations.h5");
-  for (const std::string& key : cache.keys()) {
-    const auto e = cache.find(key);
-    if (e && e->E_target == kE && e->nu_target == kNu) return *e;
-  }
-  throw std::runtime_error("no 200 GPa / 0.3 entry in data/calibrations.h5");
+  return test::shipped_calibration(kE, kNu);
 }
 
 struct CoupledBar {

@@ -2,6 +2,7 @@
 // inverse isoparametric map, exact transfer of linear fields and of their gradients, the
 // ½ of θ = ½ ∇×u, and the two physical contracts of DESIGN.md §2 on a packed region — a
 // rigid motion transfers into zero beam forces, a uniform strain into the FE stress.
+#include "../shipped_calibration.hpp"
 #include "shared/dem/beam_assembly.hpp"
 #include "shared/io/calibration_cache.hpp"
 #include "shared/mesh/boundary_shell.hpp"
@@ -235,13 +236,7 @@ TEST_P(ElementTypes, RigidRotationGivesItsRotationVector) {
 namespace {
 
 CalibrationEntry calibration_200gpa() {
-  const auto cache =
-      CalibrationCache::open(std::filesystem::path(FDEM_DATA_DIR) / "calibrations.h5");
-  for (const std::string& key : cache.keys()) {
-    const auto e = cache.find(key);
-    if (e && e->E_target == kE && e->nu_target == kNu) return *e;
-  }
-  throw std::runtime_error("no 200 GPa / 0.3 entry in data/calibrations.h5");
+  return test::shipped_calibration(kE, kNu);
 }
 
 // 32 mean radii across: about the calibration block's cross-section (33.9 radii), so that
