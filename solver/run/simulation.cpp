@@ -454,7 +454,16 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   const auto t_all = std::chrono::steady_clock::now();
   EventRecord rec;
   rec.time = time_;
-  const bool repack = c_.remesh.coalescence == "repack" && !merged_regions.empty();
+  bool repack = c_.remesh.coalescence == "repack" && !merged_regions.empty();
+  if (!repack && !merged_regions.empty() &&
+      !extract_boundary_shell(fe_.mesh, adjacency_, new_elements).manifold()) {
+    // The merged union is packable (select_regions makes it so) but the new elements alone
+    // touch themselves along an edge or at a corner: this event repacks the union.
+    log::warn("substitution at t = ", time_, " s: the ", new_elements.size(),
+              " new elements alone are not packable (edge or corner contacts); repacking the "
+              "merged region instead (its broken beams are lost)");
+    repack = true;
+  }
   const std::set<Index> merged(merged_regions.begin(), merged_regions.end());
 
   // What to pack: the new elements, and in repack mode the merged regions' elements too.
