@@ -24,7 +24,7 @@ material:
   poisson: 0.3
   density: 8000
 time:
-  end_time: 0.0075
+  end_time: 0.0125
   safety: 0.5
 de:
   radius_mean: 0.01

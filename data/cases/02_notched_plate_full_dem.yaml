@@ -26,7 +26,7 @@ material:
   poisson: 0.3
   density: 8000
 time:
-  end_time: 0.0075
+  end_time: 0.0125
   safety: 0.5
 de:
   initial_region: all
