@@ -10,8 +10,7 @@ namespace {
 double fe_half_power(const LagrangeCoupling& coupling, const FemState& fs, double dt) {
   const MatX3d& f = coupling.fe_force();
   double w = 0.0;
-  for (Index i = 0; i < f.rows(); ++i)
-    if (f(i, 0) != 0.0 || f(i, 1) != 0.0 || f(i, 2) != 0.0) w += f.row(i).dot(fs.v_half.row(i));
+  for (const Index i : coupling.fe_nodes()) w += f.row(i).dot(fs.v_half.row(i));
   return 0.5 * dt * w;
 }
 

@@ -73,6 +73,8 @@ public:
   // Σ Cᵀ Λ over the FE nodes of the last apply(): the force the FE side gets, per node.
   // Nodes not on the interface are zero.
   const MatX3d& fe_force() const { return fe_force_; }
+  // The FE nodes the coupling acts on, ascending.
+  const std::vector<Index>& fe_nodes() const { return touched_nodes_; }
 
 private:
   double fe_inv_mass(const FemModel& fe, const FemState& fs, Index node, int c) const;
