@@ -405,7 +405,7 @@ Simulation::DeArrays Simulation::current_de() const {
   return a;
 }
 
-void Simulation::install_de(DeArrays a, bool strict_interface) {
+void Simulation::install_de(const DeArrays& a, bool strict_interface) {
   // The old model's budget stays in the run's books.
   if (de_) {
     const DemEnergies& e = de_->energies();
@@ -420,7 +420,7 @@ void Simulation::install_de(DeArrays a, bool strict_interface) {
     if (a.broken[static_cast<std::size_t>(b)]) de_->break_beam(b);
   de_->set_configuration(a.position, a.orientation);
   de_->set_velocities(a.velocity, a.angular_velocity);
-  de_region_ = std::move(a.region);
+  de_region_ = a.region;
 
   const double diag = mesh_bbox(fe_.mesh).size().norm();
   de_bc_index_.clear();
@@ -667,18 +667,15 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
 
   // Remove the replaced elements, then install the new DE model and its coupling.
   deactivate_elements(fe_, fs_, new_elements);
-  t0 = std::chrono::steady_clock::now();
   const double coupling_before = coupling_seconds_;
-  const DeArrays installed = all;
-  install_de(std::move(all), initial);
+  install_de(all, initial);
   rec.seconds_factorisation = coupling_seconds_ - coupling_before;
   if (c_.remesh.compatibility_correction && coupling_.num_points() > 0) {
     t0 = std::chrono::steady_clock::now();
-    correct_new_des(installed, n_keep);
+    correct_new_des(all, n_keep);
     rec.seconds_correction = seconds_since(t0);
   }
   if (!initial) start(dt);
-  (void)t0;
 
   rec.elements_removed = static_cast<Index>(new_elements.size());
   rec.des_added = n_new;

@@ -97,7 +97,7 @@ private:
     std::vector<Index> region; // per DE
   };
   DeArrays current_de() const;
-  void install_de(DeArrays a, bool strict_interface);
+  void install_de(const DeArrays& a, bool strict_interface);
   EventRecord substitute(const std::vector<Index>& new_elements,
                          const std::vector<Index>& merged_regions, double dt, bool initial);
   CookConfig cook_config(std::uint64_t seed) const;
