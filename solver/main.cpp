@@ -2,6 +2,7 @@
 // (solver/run/run_case.hpp).
 //
 //   solver run case.yaml -o out/ [--set section.key=value ...]   the main job
+//   solver resume out/ [--checkpoint FILE]    continue from out/checkpoint.h5
 //   solver check case.yaml [--set ...]        print the resolved case and exit
 //   solver reference                          markdown reference of the case file
 #include "shared/config/cli.hpp"
@@ -27,6 +28,7 @@ struct RunArgs {
   std::string case_file, output;
   std::vector<std::string> set;
   std::int64_t threads = 0;
+  double checkpoint_every = 0.0;
   static void declare(fdem::Section<RunArgs>& s) {
     s.string("case", &RunArgs::case_file, fdem::required, "case file (YAML)")
         .positional()
@@ -40,6 +42,31 @@ struct RunArgs {
     s.integer("threads", &RunArgs::threads, 0, fdem::Range::closed(0, 1024),
               "OpenMP threads (0: automatic, 1 for small runs, else the cores idle at start); "
               "never changes the results");
+    s.real("checkpoint-every", &RunArgs::checkpoint_every, 0.0, fdem::Range::at_least(0.0),
+           "simulated time between checkpoints to <dir>/checkpoint.h5 (0: none); "
+           "`solver resume <dir>` continues from the last one")
+        .metavar("seconds");
+  }
+};
+
+struct ResumeArgs {
+  std::string output, checkpoint;
+  std::int64_t threads = 0;
+  double checkpoint_every = 0.0;
+  static void declare(fdem::Section<ResumeArgs>& s) {
+    s.string("output", &ResumeArgs::output, fdem::required,
+             "output directory of the run to continue (holds checkpoint.h5)")
+        .positional()
+        .metavar("dir");
+    s.string("checkpoint", &ResumeArgs::checkpoint, "",
+             "checkpoint file to continue from (default <dir>/checkpoint.h5; e.g. "
+             "<dir>/last_good.h5 after a divergence)")
+        .metavar("file");
+    s.integer("threads", &ResumeArgs::threads, 0, fdem::Range::closed(0, 1024),
+              "OpenMP threads (0: automatic); never changes the results");
+    s.real("checkpoint-every", &ResumeArgs::checkpoint_every, 0.0, fdem::Range::at_least(0.0),
+           "simulated time between further checkpoints (0: none)")
+        .metavar("seconds");
   }
 };
 
@@ -62,10 +89,12 @@ struct NoArgs {
 
 int run(int argc, char** argv) {
   RunArgs run_args;
+  ResumeArgs resume_args;
   CheckArgs check_args;
   NoArgs none;
   fdem::CommandLine cli("solver", "adaptive FEM/DEM explicit dynamics of brittle fracture");
   cli.command("run", "run a case: solver run case.yaml -o out/", run_args);
+  cli.command("resume", "continue a checkpointed run: solver resume out/", resume_args);
   cli.command("check", "print the resolved case file (defaults and overrides applied)", check_args);
   cli.command("reference", "print the markdown reference of every case-file key", none);
   if (!cli.parse(argc, argv)) return fdem::exit_ok;
@@ -79,6 +108,16 @@ int run(int argc, char** argv) {
   }
   for (const auto& line : cli.echo()) fdem::log::info(line);
   fdem::RunOptions options;
+  if (cli.command() == "resume") {
+    options.resume = true;
+    options.output = resume_args.output;
+    options.resume_from = resume_args.checkpoint;
+    options.threads = static_cast<int>(resume_args.threads);
+    options.checkpoint_every = resume_args.checkpoint_every;
+    fdem::run_case(options);
+    return fdem::exit_ok;
+  }
+  options.checkpoint_every = run_args.checkpoint_every;
   options.case_file = run_args.case_file;
   options.output = run_args.output;
   options.overrides = run_args.set;

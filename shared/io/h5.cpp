@@ -408,6 +408,27 @@ void File::remove(const std::string& object) {
   }
 }
 
+void File::copy_object(const File& source, const std::string& object,
+                       const std::string& destination) {
+  const std::string from = normalize(object), to = normalize(destination);
+  const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+  const bool ok = lcpl >= 0 && H5Pset_create_intermediate_group(lcpl, 1) >= 0 &&
+                  H5Ocopy(source.impl_->file.getId(), from.c_str(), impl_->file.getId(), to.c_str(),
+                          H5P_DEFAULT, lcpl) >= 0;
+  if (lcpl >= 0) H5Pclose(lcpl);
+  if (!ok)
+    throw RuntimeError(
+        cat(impl_->name, ": cannot copy ", from, " of ", source.impl_->name, " to ", to));
+}
+
+void File::flush() {
+  try {
+    impl_->file.flush(H5F_SCOPE_LOCAL);
+  } catch (const H5::Exception& e) {
+    throw RuntimeError(cat(impl_->name, ": cannot flush: ", detail(e)));
+  }
+}
+
 void File::write(const std::string& dataset, std::span<const double> values) {
   write_raw(dataset, Kind::float64, values.data(), {Index(values.size())});
 }

@@ -110,6 +110,11 @@ public:
   void create_group(const std::string& group);
   // Unlinks a group or dataset (and what it contains).
   void remove(const std::string& object);
+  // Copies a group or dataset (with everything it contains and its attributes) from another
+  // open file to `destination` here, creating missing parents. RuntimeError if it fails.
+  void copy_object(const File& source, const std::string& object, const std::string& destination);
+  // Writes what the library buffers to the file (the file stays open).
+  void flush();
 
   // --- datasets --------------------------------------------------------------
   // Writing replaces an existing dataset of that name and creates parent

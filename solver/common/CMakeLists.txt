@@ -1,1 +1,1 @@
-fdem_add_library(fdem_solver_common SOURCES time_function.cpp DEPS fdem_util)
+fdem_add_library(fdem_solver_common SOURCES time_function.cpp state_archive.cpp DEPS fdem_util fdem_geometry)

@@ -177,4 +177,12 @@ Eigen::SparseMatrix<double> LagrangeCoupling::constraint_matrix(Index fe_nodes,
   return m;
 }
 
+void LagrangeCoupling::restore_last_forces(const MatX3d& lambda, const MatX3d& fe_force) {
+  if (lambda.rows() != lambda_.rows() || fe_force.rows() != fe_force_.rows())
+    throw_input("checkpoint: the coupling has ", lambda.rows(), " points and ", fe_force.rows(),
+                " FE nodes; the rebuilt interface has ", lambda_.rows(), " and ", fe_force_.rows());
+  lambda_ = lambda;
+  fe_force_ = fe_force;
+}
+
 } // namespace fdem

@@ -75,6 +75,9 @@ public:
   const MatX3d& fe_force() const { return fe_force_; }
   // The FE nodes the coupling acts on, ascending.
   const std::vector<Index>& fe_nodes() const { return touched_nodes_; }
+  // Checkpoints: puts back Λ and the FE forces of the last apply() (the next step's coupling
+  // work reads them). InputError if the shapes differ from this interface's.
+  void restore_last_forces(const MatX3d& lambda, const MatX3d& fe_force);
 
 private:
   double fe_inv_mass(const FemModel& fe, const FemState& fs, Index node, int c) const;

@@ -57,6 +57,8 @@
 
 namespace fdem {
 
+class StateArchive;
+
 struct DemParameters {
   double density = 0.0;       // ρ of the spheres (kg/m³), > 0; m = ρ 4/3 π r³
   BeamMaterial beam;          // E_μ, ν_μ, r_μ
@@ -183,6 +185,13 @@ public:
   Vec3 angular_momentum(const Vec3& origin = Vec3::Zero()) const;
   // The response of beam b at the current configuration (zero if broken).
   BeamResponse beam_response(Index b) const;
+
+  // Checkpoints (solver/common/state_archive.hpp): every member that evolves in time, under
+  // the name prefix. restore_state() takes a model built the same way (particles, beams,
+  // conditions), between steps, and continues bitwise as the saved one would; InputError
+  // if the sizes differ.
+  void save_state(StateArchive& archive, const std::string& prefix) const;
+  void restore_state(const StateArchive& archive, const std::string& prefix);
 
 private:
   struct PrescribedDof {

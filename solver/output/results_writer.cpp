@@ -5,6 +5,7 @@
 #include "shared/io/text.hpp"
 #include "shared/io/xdmf.hpp"
 #include "shared/util/error.hpp"
+#include "solver/common/state_archive.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -286,6 +287,148 @@ ResultsWriter::ResultsWriter(fs::path out_dir, ResultsMeta meta) : impl_(std::ma
   h.write_attribute("/", "config", impl_->meta.config);
   h.write_attribute("/", "seed", impl_->meta.seed);
   h.create_group("/frames");
+}
+
+namespace {
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += n + '\n';
+  return out;
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (std::size_t k = 0; k < text.size(); ++k)
+    if (text[k] == '\n') {
+      out.push_back(text.substr(start, k - start));
+      start = k + 1;
+    }
+  return out;
+}
+
+constexpr int event_columns = 9;
+
+} // namespace
+
+void ResultsWriter::save_progress(StateArchive& a, const std::string& p) const {
+  const Impl& w = *impl_;
+  const auto t = static_cast<Index>(w.history.size());
+  std::vector<std::string> reaction_names, series_names;
+  std::vector<std::int64_t> series_lengths;
+  if (t > 0) {
+    for (const auto& [name, v] : w.history.front().reaction) reaction_names.push_back(name);
+    for (const auto& [name, v] : w.history.front().series) {
+      series_names.push_back(name);
+      series_lengths.push_back(static_cast<std::int64_t>(v.size()));
+    }
+  }
+  std::vector<double> scalars, reactions, series;
+  for (const HistoryRow& r : w.history) {
+    scalars.insert(scalars.end(), {r.time, r.energy_kinetic, r.energy_elastic, r.energy_dissipated,
+                                   r.work_external});
+    for (const auto& [name, v] : r.reaction)
+      reactions.insert(reactions.end(), {v.x(), v.y(), v.z()});
+    for (const auto& [name, v] : r.series) series.insert(series.end(), v.begin(), v.end());
+  }
+  a.put_text(p + "history/reaction_names", joined(reaction_names));
+  a.put_text(p + "history/series_names", joined(series_names));
+  a.put(p + "history/series_lengths", std::span<const std::int64_t>(series_lengths));
+  a.put(p + "history/scalars", std::span<const double>(scalars));
+  a.put(p + "history/reaction", std::span<const double>(reactions));
+  a.put(p + "history/series", std::span<const double>(series));
+  a.put_index(p + "history/rows", t);
+  std::vector<double> events;
+  for (const EventRecord& e : w.events)
+    events.insert(events.end(), {e.time, double(e.elements_removed), double(e.des_added),
+                                 double(e.beams_added), e.seconds_packing, e.seconds_transfer,
+                                 e.seconds_correction, e.seconds_factorisation, e.energy_jump});
+  a.put(p + "events", std::span<const double>(events));
+  std::vector<double> frames;
+  for (const FrameInfo& f : w.frames)
+    frames.insert(frames.end(), {f.time, double(static_cast<int>(f.fe_type)), double(f.has_fe),
+                                 double(f.has_de), double(f.has_beams)});
+  a.put(p + "frames", std::span<const double>(frames));
+}
+
+void ResultsWriter::copy_frames(h5::File& dst, const std::string& group) const {
+  impl_->check_open("copy_frames");
+  dst.create_group(group);
+  for (std::size_t k = 0; k < impl_->frames.size(); ++k)
+    dst.copy_object(*impl_->file, frame_group(Index(k)), group + "/" + std::to_string(k));
+}
+
+ResultsWriter::ResultsWriter(fs::path out_dir, ResultsMeta meta, const StateArchive& a,
+                             const std::string& p, const h5::File& frames_file,
+                             const std::string& group)
+    : ResultsWriter(std::move(out_dir), std::move(meta)) {
+  Impl& w = *impl_;
+  const Index t = a.index(p + "history/rows");
+  const std::vector<std::string> reaction_names = split_lines(a.text(p + "history/reaction_names"));
+  const std::vector<std::string> series_names = split_lines(a.text(p + "history/series_names"));
+  const std::vector<std::int64_t> lengths = a.integers(p + "history/series_lengths");
+  const std::vector<double> scalars = a.doubles(p + "history/scalars");
+  const std::vector<double> reactions = a.doubles(p + "history/reaction");
+  const std::vector<double> series = a.doubles(p + "history/series");
+  std::int64_t row_series = 0;
+  for (std::int64_t l : lengths) row_series += l;
+  if (t < 0 || lengths.size() != series_names.size() ||
+      scalars.size() != static_cast<std::size_t>(5 * t) ||
+      reactions.size() != static_cast<std::size_t>(3 * t) * reaction_names.size() ||
+      series.size() != static_cast<std::size_t>(t * row_series))
+    throw_input("checkpoint: the history arrays do not fit together");
+  std::size_t ir = 0, is = 0;
+  for (Index k = 0; k < t; ++k) {
+    HistoryRow r;
+    const double* s = scalars.data() + 5 * k;
+    r.time = s[0];
+    r.energy_kinetic = s[1];
+    r.energy_elastic = s[2];
+    r.energy_dissipated = s[3];
+    r.work_external = s[4];
+    for (const std::string& name : reaction_names) {
+      r.reaction.emplace_back(name, Vec3(reactions[ir], reactions[ir + 1], reactions[ir + 2]));
+      ir += 3;
+    }
+    for (std::size_t q = 0; q < series_names.size(); ++q) {
+      const auto l = static_cast<std::size_t>(lengths[q]);
+      r.series.emplace_back(
+          series_names[q],
+          std::vector<double>(series.begin() + static_cast<std::ptrdiff_t>(is),
+                              series.begin() + static_cast<std::ptrdiff_t>(is + l)));
+      is += l;
+    }
+    w.history.push_back(std::move(r));
+  }
+  const std::vector<double> events = a.doubles(p + "events");
+  if (events.size() % event_columns != 0) throw_input("checkpoint: the events array is ragged");
+  for (std::size_t k = 0; k < events.size(); k += event_columns) {
+    const double* e = events.data() + k;
+    EventRecord r;
+    r.time = e[0];
+    r.elements_removed = static_cast<Index>(e[1]);
+    r.des_added = static_cast<Index>(e[2]);
+    r.beams_added = static_cast<Index>(e[3]);
+    r.seconds_packing = e[4];
+    r.seconds_transfer = e[5];
+    r.seconds_correction = e[6];
+    r.seconds_factorisation = e[7];
+    r.energy_jump = e[8];
+    w.events.push_back(r);
+  }
+  const std::vector<double> frames = a.doubles(p + "frames");
+  if (frames.size() % 5 != 0) throw_input("checkpoint: the frames index is ragged");
+  for (std::size_t k = 0; k < frames.size(); k += 5) {
+    const double* f = frames.data() + k;
+    const std::size_t index = k / 5;
+    const std::string src = group + "/" + std::to_string(index);
+    if (!frames_file.is_group(src))
+      throw_input("checkpoint: frame ", index, " is missing from ", frames_file.path().string());
+    w.file->copy_object(frames_file, src, frame_group(Index(index)));
+    w.frames.push_back(FrameInfo{f[0], static_cast<ElementType>(static_cast<int>(f[1])),
+                                 f[2] != 0.0, f[3] != 0.0, f[4] != 0.0});
+  }
 }
 
 ResultsWriter::~ResultsWriter() = default; // an unfinished file stays as .partial

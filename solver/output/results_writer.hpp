@@ -39,6 +39,11 @@
 
 namespace fdem {
 
+class StateArchive;
+namespace h5 {
+class File;
+}
+
 struct ResultsMeta {
   std::string version; // tool version
   std::string config;  // resolved case file, YAML text
@@ -123,6 +128,17 @@ public:
   void finish(const Summary& summary);
 
   const std::filesystem::path& directory() const;
+
+  // ---- checkpoints (solver/run/checkpoint.hpp) ----
+  // What the writer holds in memory (history, events, the frames' index), under `prefix`.
+  void save_progress(StateArchive& archive, const std::string& prefix) const;
+  // Copies the frames written so far into `destination` under `group` (/<group>/<k>).
+  void copy_frames(h5::File& destination, const std::string& group) const;
+  // A writer that continues a checkpointed one: a new .partial holding the frames copied
+  // back from `frames` (under `group`), history and events from the archive. InputError if
+  // the archive or the frames do not fit together.
+  ResultsWriter(std::filesystem::path out_dir, ResultsMeta meta, const StateArchive& archive,
+                const std::string& prefix, const h5::File& frames, const std::string& group);
 
 private:
   struct Impl;

@@ -25,6 +25,13 @@ struct RunOptions {
   std::vector<std::string> overrides; // --set path=value
   bool progress = true;
   int threads = 0; // > 0: exactly; 0: automatic (1 for small runs, else the idle cores)
+  // Simulated time between checkpoints (<output>/checkpoint.h5, solver/run/checkpoint.hpp);
+  // 0: none. The last state is checkpointed too.
+  double checkpoint_every = 0.0;
+  // Continue the run whose checkpoint is in `output` (or `resume_from` if set): the case
+  // comes from the checkpoint; case_file and overrides are not used.
+  bool resume = false;
+  std::filesystem::path resume_from;
 };
 
 struct RunSummary {
@@ -39,7 +46,12 @@ struct RunSummary {
 
 // InputError for a bad case (file:line for case-file problems, the section and name for
 // the rest), RuntimeError for a failure during the run; results are written only by a
-// run that finishes.
+// run that finishes. A run diverges (RuntimeError "divergence at step ...", naming the
+// worst node, element and DE) when an energy is not finite, when the mechanical energy
+// exceeds 10 times what went in (initial energy and the magnitudes of external and
+// coupling work), when an FE element inverts (checked every 50 steps) or when the DE
+// model's own stability check fires; it then leaves <output>/last_good.h5, a checkpoint
+// of the state at most 100 steps earlier.
 RunSummary run_case(const RunOptions& options);
 
 // The resolved case (defaults filled, overrides applied) as YAML, for `solver check`.

@@ -406,6 +406,11 @@ Simulation::DeArrays Simulation::current_de() const {
 }
 
 void Simulation::install_de(const DeArrays& a, bool strict_interface) {
+  install_model(a);
+  install_coupling(a, strict_interface);
+}
+
+void Simulation::install_model(const DeArrays& a) {
   // The old model's budget stays in the run's books.
   if (de_) {
     const DemEnergies& e = de_->energies();
@@ -430,7 +435,9 @@ void Simulation::install_de(const DeArrays& a, bool strict_interface) {
     de_bc_index_.push_back(
         parts.empty() ? -1 : de_->add_boundary_condition(de_condition_of(b, std::move(parts))));
   }
+}
 
+void Simulation::install_coupling(const DeArrays& a, bool strict_interface) {
   fe_active_ = count_active(fs_);
   coupling_ = LagrangeCoupling();
   if (fe_active_ > 0) {

@@ -30,6 +30,7 @@
 namespace fdem {
 
 class SubstitutionCriterion;
+class StateArchive;
 
 struct EnergyBudget {
   double kinetic = 0, elastic = 0, dissipated = 0, external = 0, coupling = 0;
@@ -86,6 +87,12 @@ public:
   const std::vector<double>& event_times() const { return event_times_; }
   double worst_energy_jump() const { return worst_energy_jump_; }
 
+  // Checkpoints (solver/run/checkpoint.hpp): the whole evolving state under "sim/". A
+  // Simulation built from the same case and then restored continues bitwise as the saved
+  // one would have (between steps only). InputError if the archive does not fit the case.
+  void save_state(StateArchive& archive) const;
+  void restore_state(const StateArchive& archive);
+
 private:
   struct DeArrays {
     MatX3d reference, position, velocity, angular_velocity;
@@ -97,7 +104,9 @@ private:
     std::vector<Index> region; // per DE
   };
   DeArrays current_de() const;
-  void install_de(const DeArrays& a, bool strict_interface);
+  void install_de(const DeArrays& a, bool strict_interface); // install_model + install_coupling
+  void install_model(const DeArrays& a);
+  void install_coupling(const DeArrays& a, bool strict_interface);
   EventRecord substitute(const std::vector<Index>& new_elements,
                          const std::vector<Index>& merged_regions, double dt, bool initial);
   CookConfig cook_config(std::uint64_t seed) const;
