@@ -241,6 +241,7 @@ RunSummary run_case(const RunOptions& options) {
                        worst_places(sim), saved));
   };
 
+  double snapshot_seconds = 0.0, checkpoint_seconds = 0.0;
   const auto loop0 = std::chrono::steady_clock::now();
   Progress bar("solve", 1000);
   bar.update(static_cast<std::int64_t>(1000.0 * sim.time() / end_time));
@@ -304,12 +305,16 @@ RunSummary run_case(const RunOptions& options) {
       }
     }
     if (ls.steps % snapshot_every == 0) {
+      const auto t0 = std::chrono::steady_clock::now();
       last_good = snapshot();
       last_good_header = header();
+      snapshot_seconds += seconds_since(t0);
     }
     if (ls.checkpoint_every > 0 && (sim.time() >= ls.next_checkpoint || last)) {
+      const auto t0 = std::chrono::steady_clock::now();
       while (ls.next_checkpoint <= sim.time()) ls.next_checkpoint += ls.checkpoint_every;
       write_checkpoint(checkpoint_path(options.output), header(), snapshot(), *writer);
+      checkpoint_seconds += seconds_since(t0);
     }
     bar.update(static_cast<std::int64_t>(1000.0 * sim.time() / end_time));
   }
@@ -354,7 +359,9 @@ RunSummary run_case(const RunOptions& options) {
                                              {"total", out.wall_seconds},
                                              {"packing", sim.pack_seconds()},
                                              {"coupling_setup", sim.coupling_seconds()},
-                                             {"time_loop", loop_seconds}});
+                                             {"time_loop", loop_seconds},
+                                             {"last_good_snapshots", snapshot_seconds},
+                                             {"checkpoints", checkpoint_seconds}});
   writer->finish(sm);
   log::info("done: ", steps, " steps in ", loop_seconds, " s (", out.wall_seconds, " s in all), ",
             out.n_events, " substitutions; energy balance error ", out.energy_balance_error,
