@@ -13,6 +13,31 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 option(FDEM_WERROR "Treat warnings in project code as errors" ON)
 option(FDEM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(FDEM_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+option(FDEM_CCACHE "Compile through ccache when it is installed" ON)
+option(FDEM_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; scripts/fuzz.sh)" OFF)
+
+# libFuzzer needs clang; everything is instrumented for coverage and built with
+# ASan + UBSan so that a bad input shows up as a crash, not as silent damage.
+if(FDEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FDEM_FUZZ=ON needs clang (libFuzzer), but the C++ compiler is "
+                        "${CMAKE_CXX_COMPILER_ID}; configure with the preset `fuzz` or "
+                        "-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Several build trees (presets, sanitizers) of one checkout recompile the same
+# sources; ccache with base_dir set to the checkout shares their objects.
+if(FDEM_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(FDEM_CCACHE_PROGRAM ccache)
+  if(FDEM_CCACHE_PROGRAM)
+    set(CMAKE_C_COMPILER_LAUNCHER ${FDEM_CCACHE_PROGRAM})
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${FDEM_CCACHE_PROGRAM})
+  endif()
+endif()
 
 # Every dependency comes from a Debian package (scripts/install-deps.sh); the
 # README says what each one is for.
@@ -43,6 +68,8 @@ add_subdirectory(solver)
 if(FDEM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+elseif(FDEM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(FDEM_BUILD_BENCH)
   add_subdirectory(bench)

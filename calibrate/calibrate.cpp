@@ -19,6 +19,7 @@
 #include <numeric>
 #include <ostream>
 #include <sstream>
+#include <vector>
 
 namespace fdem::calibration {
 
@@ -30,8 +31,8 @@ void CalibrateOptions::declare(Section<CalibrateOptions>& s) {
          "target macroscopic Poisson ratio (needed to calibrate; -1: not given)");
   s.real("nu_mu", &O::nu_mu, 0.3, Range::open(-1.0, 0.5), "beam Poisson ratio nu_mu");
   s.choice("recipe", &O::recipe, "default", recipe_names(),
-           "packing recipe: default (uniform radii +-25 %, coordination 6.2), narrow (+-10 %), "
-           "lognormal (25 % c.v.)");
+           "packing recipe: default (uniform radii +-25 %, mean coordination 6.2), bulk (the "
+           "same, coordination 6.2 in the bulk), narrow (+-10 %), lognormal (25 % c.v.)");
   s.string("cache", &O::cache, "data/calibrations.h5", "calibration cache file (HDF5)")
       .metavar("file");
   s.boolean("json", &O::json, false, "print the entry as one JSON object on stdout");
@@ -89,12 +90,15 @@ void print_entry(std::ostream& out, const CalibrationEntry& e) {
   out << "key:              " << e.key << '\n'
       << "recipe:           " << e.recipe.name << " (" << e.recipe.radius_distribution
       << " radii, spread " << e.recipe.radius_spread << ", coordination "
-      << e.recipe.coordination_target << ", cooker " << e.recipe.cooker_version << ")\n"
+      << e.recipe.coordination_target << " over " << e.recipe.coordination_scope
+      << " spheres, cooker " << e.recipe.cooker_version << ")\n"
       << "target:           E = " << e.E_target << " Pa, nu = " << e.nu_target << '\n'
       << "micro parameters: E_mu = " << e.E_mu << " Pa, r_mu = " << e.r_mu
       << ", nu_mu = " << e.nu_mu << '\n'
       << "achieved:         E = " << e.E << " Pa (spread " << e.E_spread << "), nu = " << e.nu
       << " (spread " << e.nu_spread << ")\n"
+      << "bond gap factor:  " << e.bond_gap_factor << " (spread " << e.bond_gap_factor_spread
+      << ")\n"
       << "failure strain:   ";
   if (std::isnan(e.failure_strain))
     out << "not calibrated\n";
@@ -256,6 +260,17 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
   entry.nu = fit.achieved.poisson_mean;
   entry.E_spread = fit.achieved.young_spread;
   entry.nu_spread = fit.achieved.poisson_spread;
+  {
+    // The ε the recipe's rule found, for packing regions alike with a fixed ε.
+    std::vector<double> eps;
+    for (std::size_t k = 0; k < ensemble.size(); ++k)
+      eps.push_back(ensemble.member(k).packing.meta.quality.at("gap_factor"));
+    const double mean = std::accumulate(eps.begin(), eps.end(), 0.0) / double(eps.size());
+    double ss = 0.0;
+    for (const double x : eps) ss += (x - mean) * (x - mean);
+    entry.bond_gap_factor = mean;
+    entry.bond_gap_factor_spread = eps.size() > 1 ? std::sqrt(ss / double(eps.size() - 1)) : 0.0;
+  }
   entry.n_particles = ensemble.mean_particles();
   entry.n_seeds = static_cast<Index>(ensemble.size());
   entry.block_size = ensemble.mean_block_size_in_radii();

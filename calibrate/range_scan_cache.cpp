@@ -15,8 +15,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // The cache file's format attributes (calibration_cache.hpp, "Layout").
-constexpr const char* format_name = "fdem calibration cache";
-constexpr std::int64_t format_version = 1;
+constexpr const char* format_name = calibration_cache_format;
+constexpr std::int64_t format_version = calibration_cache_format_version;
 
 std::string group_of(const std::string& key) {
   return "/range_scans/" + key;

@@ -27,7 +27,7 @@ constexpr double wall_layer_factor = 0.5;
 } // namespace
 
 std::vector<std::string> recipe_names() {
-  return {"default", "narrow", "lognormal"};
+  return {"default", "bulk", "narrow", "lognormal"};
 }
 
 CalibrationRecipe recipe_by_name(const std::string& name) {
@@ -35,17 +35,23 @@ CalibrationRecipe recipe_by_name(const std::string& name) {
   r.name = name;
   r.cooker_version = version();
   r.coordination_target = 6.2;
-  if (name == "default") {
-    r.radius_distribution = "uniform";
-    r.radius_spread = 0.25;
+  r.radius_distribution = "uniform";
+  r.radius_spread = 0.25;
+  // default counts the coordination over all spheres: measured, its blocks' E at fixed micro
+  // parameters varies least with block size (docs/calibration.md, size study), because the
+  // bulk's extra coordination in small blocks makes up for their larger, softer wall layer.
+  // bulk counts it over the bulk only: the same bulk coordination at every size, but then the
+  // blocks are the softer the smaller they are, their wall layer weighing more.
+  r.coordination_scope = "all";
+  if (name == "bulk") {
+    r.coordination_scope = "bulk";
   } else if (name == "narrow") {
-    r.radius_distribution = "uniform";
     r.radius_spread = 0.10;
   } else if (name == "lognormal") {
     r.radius_distribution = "lognormal";
-    r.radius_spread = 0.25;
-  } else {
-    throw_input("packing recipe '", name, "' is unknown; allowed: default, narrow, lognormal");
+  } else if (name != "default") {
+    throw_input("packing recipe '", name,
+                "' is unknown; allowed: default, bulk, narrow, lognormal");
   }
   return r;
 }
@@ -88,10 +94,19 @@ ReferenceBlock pack_reference_block(const CalibrationRecipe& recipe, const Block
   config.seed = seed;
   config.volume_fraction = options.volume_fraction;
   config.coordination = recipe.coordination_target;
+  config.coordination_scope = coordination_scope_from_string(recipe.coordination_scope);
+  config.bond_gap_factor = options.bond_gap_factor;
   config.wall_layer_factor = wall_layer_factor;
   config.quality_samples = 0; // the block's quality is the calibration's result itself
   config.threads = options.threads;
-  CookResult cooked = cook(shell, config);
+  CookResult cooked = [&] {
+    try {
+      return cook(shell, config);
+    } catch (const InputError& e) {
+      throw_input("reference block of ", options.particles, " spheres (recipe '", recipe.name,
+                  "'): ", e.what());
+    }
+  }();
   block.packing = std::move(cooked.packing);
   block.cook_seconds = cooked.seconds.total;
   return block;

@@ -9,14 +9,17 @@
 #include "shared/io/packing.hpp"
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace fdem::calibration {
 
-// The built-in recipes: "default" (uniform radii ±25 %, coordination 6.2), "narrow"
-// (uniform ±10 %, 6.2), "lognormal" (log-normal, 25 % coefficient of variation, 6.2), each
-// with the current cooker version. InputError naming the known ones.
+// The built-in recipes, all with coordination target 6.2 and the current cooker version:
+// "default" (uniform radii ±25 %, coordination counted over all spheres), "bulk" (the same,
+// counted over the bulk: coordination scope "bulk", blocks need some 700 spheres at least at
+// aspect 2), "narrow" (uniform ±10 %, all), "lognormal" (log-normal, 25 % coefficient of
+// variation, all). InputError naming the known ones.
 CalibrationRecipe recipe_by_name(const std::string& name);
 std::vector<std::string> recipe_names();
 
@@ -25,6 +28,9 @@ struct BlockOptions {
   double aspect = 2.0;       // length along z / edge of the square cross-section
   double radius_mean = 1e-3; // m; results are scale-free, this only fixes the units
   double volume_fraction = 0.62;
+  // A fixed bond gap factor ε instead of the recipe's coordination rule: how the solver packs
+  // regions with a calibration entry's ε (the size study measures what that gives).
+  std::optional<double> bond_gap_factor;
   int threads = 0; // cooker threads (≤ 0: OpenMP default); never changes the packing
 
   void validate() const;
@@ -36,8 +42,8 @@ struct ReferenceBlock {
   double cook_seconds = 0.0;
 };
 
-// Packs the block for one seed. InputError for a bad recipe or options, RuntimeError if the
-// cooker fails.
+// Packs the block for one seed. InputError for a bad recipe or options (a block too small
+// for its recipe's bulk scope among them), RuntimeError if the cooker fails.
 ReferenceBlock pack_reference_block(const CalibrationRecipe& recipe, const BlockOptions& options,
                                     std::uint64_t seed);
 

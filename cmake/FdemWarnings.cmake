@@ -1,7 +1,9 @@
 # Warnings apply to our targets only; dependency headers come in as SYSTEM
 # (imported targets), so -Werror never trips on CGAL, Eigen or HDF5 code.
 function(fdem_target_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local
+  # -Wshadow=local is GCC's spelling (clang builds: the `fuzz` preset).
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic
+                                           $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>
                                            -Wno-unknown-pragmas)
   # GCC 12 at -O3 reports std::string concatenation as overlapping memcpy
   # (GCC bug 105329, a false positive inside libstdc++), so -Wrestrict cannot be

@@ -58,8 +58,19 @@ std::vector<Candidate> near_pairs(const MatX3d& x, const Eigen::VectorXd& r, dou
 
 } // namespace
 
+const char* to_string(CoordinationScope scope) {
+  return scope == CoordinationScope::bulk ? "bulk" : "all";
+}
+
+CoordinationScope coordination_scope_from_string(std::string_view name) {
+  if (name == "all") return CoordinationScope::all;
+  if (name == "bulk") return CoordinationScope::bulk;
+  throw_input("coordination scope '", name, "' is unknown; allowed: all, bulk");
+}
+
 Bonding bond_neighbours(const MatX3d& position, const Eigen::VectorXd& radius,
-                        double coordination_target, std::optional<double> gap_factor, int threads) {
+                        double coordination_target, std::optional<double> gap_factor, int threads,
+                        const std::vector<std::uint8_t>* counted) {
   const Index n = position.rows();
   threads = cooker::threads_for(n, threads);
   Bonding out;
@@ -73,23 +84,54 @@ Bonding bond_neighbours(const MatX3d& position, const Eigen::VectorXd& radius,
     if (!(std::isfinite(coordination_target) && coordination_target >= 0.0 &&
           coordination_target <= 14.0))
       throw_input("coordination target ", coordination_target, " is invalid; allowed: 0 to 14");
-    const auto wanted = static_cast<Index>(std::llround(coordination_target * n / 2.0));
+    if (counted && static_cast<Index>(counted->size()) != n)
+      throw_input("bonding: ", counted->size(), " counted flags for ", n, " spheres");
+    // A bond adds one end to the count per counted sphere it joins: 2 everywhere
+    // without a mask, so that `wanted` ends are round(C·N/2) pairs.
+    const auto weight = [&](const Candidate& c) -> Index {
+      return counted ? Index((*counted)[c.i] != 0) + Index((*counted)[c.j] != 0) : 2;
+    };
+    out.counted = counted ? static_cast<Index>(std::count_if(counted->begin(), counted->end(),
+                                                             [](std::uint8_t f) { return f; }))
+                          : n;
+    const Index wanted =
+        counted ? static_cast<Index>(std::llround(coordination_target * double(out.counted)))
+                : 2 * static_cast<Index>(std::llround(coordination_target * n / 2.0));
     if (wanted == 0) {
       out.pairs.resize(0, 2);
       return out;
     }
-    // Widen the search until it holds enough pairs; dense packings need one pass.
+    // Widen the search until it holds enough bond ends; dense packings need one pass.
     for (double max_gap = 0.1;; max_gap *= 2.0) {
       if (max_gap > max_auto_gap_factor)
         throw_input("bonding: a mean coordination of ", coordination_target,
-                    " would need bonds across gaps wider than ", max_auto_gap_factor,
+                    counted ? " in the bulk" : "", " would need bonds across gaps wider than ",
+                    max_auto_gap_factor,
                     " (r_i + r_j); the part is too thin or the packing too loose for it (lower the "
                     "radius or the coordination target)");
       chosen = near_pairs(position, radius, std::min(max_gap, max_auto_gap_factor), threads);
-      if (static_cast<Index>(chosen.size()) >= wanted) break;
+      Index ends = 0;
+      for (const Candidate& c : chosen) ends += weight(c);
+      if (ends >= wanted) break;
     }
-    std::nth_element(chosen.begin(), chosen.begin() + (wanted - 1), chosen.end());
-    const double eps = chosen[wanted - 1].gap;
+    double eps = 0.0;
+    if (!counted) {
+      const auto k = static_cast<std::ptrdiff_t>(wanted / 2 - 1);
+      std::nth_element(chosen.begin(), chosen.begin() + k, chosen.end());
+      eps = chosen[static_cast<std::size_t>(k)].gap;
+    } else {
+      // The smallest gap at which the counted ends add up to `wanted`.
+      std::vector<Candidate> weighted;
+      for (const Candidate& c : chosen)
+        if (weight(c) > 0) weighted.push_back(c);
+      std::sort(weighted.begin(), weighted.end());
+      Index ends = 0;
+      for (const Candidate& c : weighted) {
+        ends += weight(c);
+        eps = c.gap;
+        if (ends >= wanted) break;
+      }
+    }
     out.gap_factor = eps;
     std::erase_if(chosen, [&](const Candidate& c) { return c.gap > eps; });
     std::sort(chosen.begin(), chosen.end(), [](const Candidate& a, const Candidate& b) {

@@ -3,6 +3,7 @@
 #include "cooker/cell_grid.hpp"
 #include "cooker/random.hpp"
 #include "cooker/relaxation.hpp"
+#include "cooker/resource_guard.hpp"
 #include "cooker/shell_inside.hpp"
 #include "cooker/threads.hpp"
 #include "shared/util/error.hpp"
@@ -31,7 +32,6 @@ double since(Clock::time_point t0) {
 // Lengths of the method, in mean radii.
 constexpr double skin_factor = 0.5;     // Verlet skin
 constexpr double max_step_factor = 0.1; // largest move per sweep
-constexpr double bulk_depth_factor = 4.0;
 // Bytes per sphere over the whole run (state, Verlet lists, bond candidates),
 // measured with /usr/bin/time at 10^6 spheres and rounded up.
 constexpr double bytes_per_sphere = 600.0;
@@ -84,7 +84,8 @@ std::string config_text(const CookConfig& c) {
   if (c.bond_gap_factor)
     os << "bond_gap_factor: " << *c.bond_gap_factor << '\n';
   else
-    os << "coordination: " << c.coordination << '\n';
+    os << "coordination: " << c.coordination << '\n'
+       << "coordination_scope: " << to_string(c.coordination_scope) << '\n';
   os << "overlap_tolerance: " << c.overlap_tolerance << '\n'
      << "max_sweeps: " << c.max_sweeps << '\n'
      << "quality_samples: " << c.quality_samples << '\n'
@@ -96,6 +97,7 @@ std::string config_text(const CookConfig& c) {
 CookResult cook(const Shell& shell, const CookConfig& config) {
   const auto t_start = Clock::now();
   validate(config);
+  cooker::check_cook_resources(shell, config); // before anything that scales with N
   // Each phase sizes its own team (threads.hpp), within the cores idle now.
   const int threads = config.threads > 0 ? config.threads : -cooker::idle_cores();
   CookResult result;
@@ -279,8 +281,23 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
   // (4) Bonds.
   t0 = Clock::now();
   report(config, "bonding", 0.0);
-  Bonding bonds =
-      bond_neighbours(position, radius, config.coordination, config.bond_gap_factor, threads);
+  std::vector<std::uint8_t> in_bulk;
+  if (!config.bond_gap_factor && config.coordination_scope == CoordinationScope::bulk) {
+    in_bulk.resize(static_cast<std::size_t>(n));
+    Index bulk = 0;
+    for (Index i = 0; i < n; ++i) {
+      in_bulk[i] = depth[i] >= bulk_depth ? 1 : 0;
+      bulk += in_bulk[i];
+    }
+    if (bulk < min_bulk_spheres)
+      throw_input("coordination scope bulk: only ", bulk, " of ", n,
+                  " spheres lie at depth >= ", bulk_depth_factor, " mean radii (", bulk_depth,
+                  " m) below the wall; at least ", min_bulk_spheres,
+                  " are needed to set the bond gap factor (use a larger part or smaller radii, "
+                  "coordination scope all, or a fixed bond gap factor)");
+  }
+  Bonding bonds = bond_neighbours(position, radius, config.coordination, config.bond_gap_factor,
+                                  threads, in_bulk.empty() ? nullptr : &in_bulk);
   report(config, "bonding", 1.0);
   result.seconds.bonding = since(t0);
 
@@ -302,6 +319,7 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
   qi.on_boundary = &on_boundary;
   qi.radii = &law;
   qi.gap_factor = bonds.gap_factor;
+  qi.coordination_scope = config.bond_gap_factor ? "fixed" : to_string(config.coordination_scope);
   qi.overlap_tolerance = config.overlap_tolerance;
   qi.bulk_depth = bulk_depth;
   qi.samples = config.quality_samples >= 0 ? config.quality_samples

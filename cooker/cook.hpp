@@ -10,7 +10,8 @@
 // body at depth κ r̄ (CookConfig::wall_layer_factor); (3) FIRE
 // relaxation of the overlap energy with a wall penalty (relaxation.hpp) until
 // every overlap is ≤ tolerance · r; (4) bonds by the gap rule with ε set so the
-// mean coordination hits its target (bonding.hpp); (5) the quality report.
+// mean coordination of all spheres, or of the bulk ones, hits its target
+// (bonding.hpp, CookConfig::coordination_scope); (5) the quality report.
 //
 // Same shell + same configuration ⇒ bitwise the same packing, whatever the
 // number of threads.
@@ -31,11 +32,24 @@
 
 namespace fdem {
 
+// The bulk: spheres whose centre is at least this many mean radii below the
+// wall (the quality report's bulk and the bulk coordination scope).
+inline constexpr double bulk_depth_factor = 4.0;
+// Coordination scope bulk: fewer bulk spheres than this cannot set ε (their
+// coordinations scatter by 1.7 bonds, measured, so the mean of fewer than 100
+// would be a sample of more than ±0.17 bonds). A reference box of aspect 2
+// reaches it at about 700 spheres.
+inline constexpr Index min_bulk_spheres = 100;
+
 struct CookConfig {
   RadiusDistribution radii;
   std::uint64_t seed = 1;
-  double volume_fraction = 0.62;         // target bulk volume fraction, 0.05 to 0.64
-  double coordination = 6.2;             // target mean coordination (automatic ε)
+  double volume_fraction = 0.62; // target bulk volume fraction, 0.05 to 0.64
+  double coordination = 6.2;     // target mean coordination (automatic ε)
+  // Over which spheres `coordination` is the mean (automatic ε only). bulk:
+  // InputError if fewer than min_bulk_spheres lie in the bulk (a fixed
+  // bond_gap_factor is the way to pack such small parts alike).
+  CoordinationScope coordination_scope = CoordinationScope::all;
   std::optional<double> bond_gap_factor; // ε fixed by the user instead
   double overlap_tolerance = 0.01;       // largest overlap / r, 1e-4 to 0.1
   int max_sweeps = 20000;                // relaxation sweeps before giving up
@@ -66,7 +80,9 @@ struct CookResult {
 
 // Throws InputError for a configuration out of range, a shell that is not a
 // closed, consistently oriented surface with volume, a part too small or too
-// thin for the requested spheres, or a request whose size would be absurd
+// thin for the requested spheres (or, with coordination scope bulk and an
+// automatic ε, with fewer than min_bulk_spheres in its bulk; the message gives
+// the count), or a request whose size would be absurd
 // (the message gives the estimate); RuntimeError if the relaxation does not
 // reach the overlap tolerance within max_sweeps.
 CookResult cook(const Shell& shell, const CookConfig& config);

@@ -3,7 +3,8 @@
 // fdem::cook (cooker/cook.hpp).
 //
 //   cooker --shell part.stl --radius-mean R --radius-spread S --seed K -o pack.h5
-//          [--volume-fraction F] [--coordination C] [...]   (cooker --help)
+//          [--volume-fraction F] [--coordination C] [--coordination-scope all|bulk]
+//          [...]   (cooker --help)
 
 #include "cooker/cook.hpp"
 #include "shared/config/cli.hpp"
@@ -26,6 +27,7 @@ struct CookOptions {
   std::string shell, output;
   double radius_mean = 0, radius_spread = 0, radius_truncation = 2;
   std::string radius_distribution = "uniform";
+  std::string coordination_scope = "all";
   std::int64_t seed = 0;
   double volume_fraction = 0.62, coordination = 6.2, bond_gap_factor = -1;
   double overlap_tolerance = 0.01;
@@ -54,6 +56,11 @@ struct CookOptions {
            "target bulk volume fraction");
     s.real("coordination", &CookOptions::coordination, 6.2, Range::closed(0, 12),
            "target mean number of bonds per sphere (sets the bond gap factor)");
+    s.choice("coordination_scope", &CookOptions::coordination_scope, "all", {"all", "bulk"},
+             "spheres over which --coordination is the mean: all, or bulk (centres at depth >= " +
+                 std::to_string(int(fdem::bulk_depth_factor)) +
+                 " mean radii below the wall; at least " + std::to_string(fdem::min_bulk_spheres) +
+                 " of them); the gap factor found bonds every pair, wall spheres included");
     s.real("bond_gap_factor", &CookOptions::bond_gap_factor, -1, Range::right_open(-1, 1),
            "bond pairs with gap <= factor * (r_i + r_j); negative: automatic from --coordination");
     s.real("overlap_tolerance", &CookOptions::overlap_tolerance, 0.01, Range::closed(1e-4, 0.1),
@@ -120,6 +127,7 @@ int run(int argc, char** argv) {
   cfg.seed = static_cast<std::uint64_t>(opt.seed);
   cfg.volume_fraction = opt.volume_fraction;
   cfg.coordination = opt.coordination;
+  cfg.coordination_scope = fdem::coordination_scope_from_string(opt.coordination_scope);
   if (opt.bond_gap_factor >= 0) cfg.bond_gap_factor = opt.bond_gap_factor;
   cfg.overlap_tolerance = opt.overlap_tolerance;
   cfg.max_sweeps = static_cast<int>(opt.max_sweeps);

@@ -45,6 +45,9 @@ std::map<std::string, double> QualityReport::attributes() const {
   a["rattlers"] = d(rattlers);
   for (std::size_t z = 0; z < coordination_histogram.size(); ++z)
     a[key("coordination_hist", z)] = d(coordination_histogram[z]);
+  a["bulk_particles"] = d(bulk_particles);
+  a["coordination_mean_bulk"] = coordination_mean_bulk;
+  a["coordination_scope_bulk"] = coordination_scope == "bulk" ? 1.0 : 0.0;
   a["gap_factor"] = gap_factor;
   a["fabric_deviator"] = fabric_deviator;
   a["fabric_deviator_bulk"] = fabric_deviator_bulk;
@@ -77,9 +80,13 @@ std::string QualityReport::to_text() const {
   os << "density by depth (bins of " << profile_bin_width << " m):";
   for (double p : profile_phi) os << ' ' << std::fixed << std::setprecision(3) << p;
   os << std::defaultfloat << std::setprecision(4) << '\n';
+  const char* how = coordination_scope == "bulk"  ? "automatic, from the bulk mean"
+                    : coordination_scope == "all" ? "automatic, from the mean of all spheres"
+                                                  : "fixed";
   os << "coordination: mean " << coordination_mean << " (bonded spheres "
-     << coordination_mean_bonded << ", rattlers " << rattlers << "), gap factor " << gap_factor
-     << ", histogram:";
+     << coordination_mean_bonded << ", rattlers " << rattlers << "), bulk "
+     << coordination_mean_bulk << " (" << bulk_particles << " spheres), gap factor " << gap_factor
+     << " (" << how << "), histogram:";
   for (std::size_t z = 0; z < coordination_histogram.size(); ++z)
     if (coordination_histogram[z]) os << ' ' << z << ':' << coordination_histogram[z];
   os << '\n';
@@ -113,6 +120,7 @@ QualityReport measure_quality(const QualityInput& in, const ShellQuery& query,
   q.shell_volume = geometry.volume();
   q.bulk_depth = in.bulk_depth;
   q.gap_factor = in.gap_factor;
+  q.coordination_scope = in.coordination_scope;
   double solid = 0.0;
   for (Index i = 0; i < n; ++i) solid += 4.0 / 3.0 * std::numbers::pi * r[i] * r[i] * r[i];
   q.volume_fraction_overall = solid / q.shell_volume;
@@ -187,6 +195,13 @@ QualityReport measure_quality(const QualityInput& in, const ShellQuery& query,
   q.rattlers = n ? q.coordination_histogram[0] : 0;
   q.coordination_mean = n ? 2.0 * m / n : 0.0;
   q.coordination_mean_bonded = n > q.rattlers ? 2.0 * m / double(n - q.rattlers) : 0.0;
+  Index bulk_ends = 0;
+  for (Index i = 0; i < n; ++i)
+    if ((*in.depth)[i] >= in.bulk_depth) {
+      ++q.bulk_particles;
+      bulk_ends += z[i];
+    }
+  q.coordination_mean_bulk = q.bulk_particles ? double(bulk_ends) / double(q.bulk_particles) : 0.0;
 
   // Fabric.
   const auto deviator = [](const Mat3& f, Index count) {

@@ -33,7 +33,12 @@ struct QualityReport {
   double coordination_mean_bonded = 0.0; // over spheres with ≥ 1 bond
   Index rattlers = 0;
   std::vector<Index> coordination_histogram; // [z] = spheres with z bonds
+  Index bulk_particles = 0;                  // centres at depth ≥ bulk_depth
+  double coordination_mean_bulk = 0.0;       // over those (0 if there are none)
   double gap_factor = 0.0;                   // the bond rule's ε
+  // How ε was set: "all" or "bulk" (automatic, the coordination scope), or
+  // "fixed". Attribute coordination_scope_bulk: 1 for "bulk", else 0.
+  std::string coordination_scope = "all";
   // Fabric tensor F = ⟨n ⊗ n⟩ over bond directions; ‖F − I/3‖ (Frobenius).
   double fabric_deviator = 0.0;
   double fabric_deviator_bulk = 0.0; // bonds with both spheres in the bulk
@@ -70,6 +75,7 @@ struct QualityInput {
   const std::vector<std::uint8_t>* on_boundary = nullptr;
   const RadiusDistribution* radii = nullptr;
   double gap_factor = 0.0;
+  std::string coordination_scope = "all";
   double overlap_tolerance = 0.01;
   double bulk_depth = 0.0;
   Index samples = 0;

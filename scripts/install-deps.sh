@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages the toolchain builds against, only those that are
 # missing: a machine that has them all is left untouched (no apt-get update).
-# usage: scripts/install-deps.sh [--figures]
+# usage: scripts/install-deps.sh [--figures] [--fuzz]
 set -euo pipefail
 
 packages=(
@@ -20,9 +20,14 @@ packages=(
 )
 # `install-deps.sh --figures`: also what the plotting scripts need (scripts/plot_*.py,
 # run with /usr/bin/python3).
-if [ "${1:-}" = "--figures" ]; then
-  packages+=(python3-h5py python3-numpy python3-matplotlib)
-fi
+# `--fuzz`: clang and its libFuzzer/sanitizer runtimes (scripts/fuzz.sh).
+for arg in "$@"; do
+  case "$arg" in
+  --figures) packages+=(python3-h5py python3-numpy python3-matplotlib) ;;
+  --fuzz) packages+=(clang libclang-rt-14-dev) ;;
+  *) echo "install-deps: unknown option '$arg' (allowed: --figures, --fuzz)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

@@ -15,8 +15,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* format_name = "fdem calibration cache";
-constexpr std::int64_t format_version = 1;
+constexpr const char* format_name = calibration_cache_format;
+constexpr std::int64_t format_version = calibration_cache_format_version;
 
 bool all_of_charset(const std::string& s, std::string_view extra) {
   for (const char c : s) {
@@ -53,14 +53,19 @@ h5::File open_cache(const fs::path& file, bool writable) {
         f.read_attribute_string("/", "format") != format_name)
       throw_input(name, ": not a calibration cache (attribute format on / is not '", format_name,
                   "')");
-    if (f.has_attribute("/", "format_version") &&
-        f.read_attribute_int64("/", "format_version") > format_version)
-      throw_input(name, ": calibration cache format_version ",
-                  f.read_attribute_int64("/", "format_version"),
-                  " is newer than this program reads (", format_version, ")");
   } else if (!f.is_group("/entries")) {
     throw_input(name, ": not a calibration cache (no format attribute and no /entries group)");
   }
+  const std::int64_t found =
+      f.has_attribute("/", "format_version") ? f.read_attribute_int64("/", "format_version") : 1;
+  if (found > format_version)
+    throw_input(name, ": calibration cache format_version ", found,
+                " is newer than this program reads (", format_version, ")");
+  if (found < format_version)
+    throw_input(name, ": calibration cache format_version ", found, " is older than ",
+                format_version,
+                ": its entries have no coordination scope and no bond gap factor (recorded since "
+                "format 2) and are not used; move the file away and recalibrate into a new one");
   return f;
 }
 
@@ -72,6 +77,7 @@ CalibrationEntry read_entry(const h5::File& f, const std::string& key) {
   e.recipe.radius_distribution = f.read_attribute_string(g, "recipe_radius_distribution");
   e.recipe.radius_spread = f.read_attribute_double(g, "recipe_radius_spread");
   e.recipe.coordination_target = f.read_attribute_double(g, "recipe_coordination_target");
+  e.recipe.coordination_scope = f.read_attribute_string(g, "recipe_coordination_scope");
   e.recipe.cooker_version = f.read_attribute_string(g, "recipe_cooker_version");
   e.nu_mu = f.read_attribute_double(g, "nu_mu");
   e.E_target = f.read_attribute_double(g, "E_target");
@@ -82,6 +88,8 @@ CalibrationEntry read_entry(const h5::File& f, const std::string& key) {
   e.nu = f.read_attribute_double(g, "nu");
   e.E_spread = f.read_attribute_double(g, "E_spread");
   e.nu_spread = f.read_attribute_double(g, "nu_spread");
+  e.bond_gap_factor = f.read_attribute_double(g, "bond_gap_factor");
+  e.bond_gap_factor_spread = f.read_attribute_double(g, "bond_gap_factor_spread");
   e.failure_strain = f.read_attribute_double(g, "failure_strain");
   e.tensile_strength_target = f.read_attribute_double(g, "tensile_strength_target");
   e.n_particles = f.read_attribute_int64(g, "n_particles");
@@ -103,6 +111,7 @@ void write_entry(h5::File& f, const CalibrationEntry& e) {
   f.write_attribute(g, "recipe_radius_distribution", e.recipe.radius_distribution);
   f.write_attribute(g, "recipe_radius_spread", e.recipe.radius_spread);
   f.write_attribute(g, "recipe_coordination_target", e.recipe.coordination_target);
+  f.write_attribute(g, "recipe_coordination_scope", e.recipe.coordination_scope);
   f.write_attribute(g, "recipe_cooker_version", e.recipe.cooker_version);
   f.write_attribute(g, "nu_mu", e.nu_mu);
   f.write_attribute(g, "E_target", e.E_target);
@@ -113,6 +122,8 @@ void write_entry(h5::File& f, const CalibrationEntry& e) {
   f.write_attribute(g, "nu", e.nu);
   f.write_attribute(g, "E_spread", e.E_spread);
   f.write_attribute(g, "nu_spread", e.nu_spread);
+  f.write_attribute(g, "bond_gap_factor", e.bond_gap_factor);
+  f.write_attribute(g, "bond_gap_factor_spread", e.bond_gap_factor_spread);
   f.write_attribute(g, "failure_strain", e.failure_strain);
   f.write_attribute(g, "tensile_strength_target", e.tensile_strength_target);
   f.write_attribute(g, "n_particles", std::int64_t(e.n_particles));
@@ -137,9 +148,12 @@ std::string recipe_key(const CalibrationRecipe& r) {
       r.radius_distribution != "lognormal")
     throw_input("calibration recipe '", r.name, "': radius distribution '", r.radius_distribution,
                 "' is not one of uniform, normal, lognormal");
+  if (r.coordination_scope != "all" && r.coordination_scope != "bulk")
+    throw_input("calibration recipe '", r.name, "': coordination scope '", r.coordination_scope,
+                "' is not one of all, bulk");
   return cat("recipe=", r.name, ",cooker=", r.cooker_version, ",dist=", r.radius_distribution,
              ",spread=", shortest_double(r.radius_spread),
-             ",z=", shortest_double(r.coordination_target));
+             ",z=", shortest_double(r.coordination_target), ",scope=", r.coordination_scope);
 }
 
 std::string calibration_key(const CalibrationRecipe& recipe, double nu_mu, double E_target,
@@ -182,6 +196,10 @@ std::string calibration_entry_problem(const CalibrationEntry& e) {
       check("nu", e.nu, poisson(e.nu), "a value in (-1, 0.5)"),
       check("E_spread", e.E_spread, non_negative(e.E_spread), "a finite value >= 0"),
       check("nu_spread", e.nu_spread, non_negative(e.nu_spread), "a finite value >= 0"),
+      check("bond_gap_factor", e.bond_gap_factor,
+            non_negative(e.bond_gap_factor) && e.bond_gap_factor < 1.0, "a value in [0, 1)"),
+      check("bond_gap_factor_spread", e.bond_gap_factor_spread,
+            non_negative(e.bond_gap_factor_spread), "a finite value >= 0"),
       check("failure_strain", e.failure_strain,
             std::isnan(e.failure_strain) || positive(e.failure_strain),
             "a finite value > 0, or NaN when not calibrated"),
@@ -264,6 +282,7 @@ std::string to_json(const CalibrationEntry& e) {
              ",\"radius_distribution\":", json_string(r.radius_distribution),         //
              ",\"radius_spread\":", json_number(r.radius_spread),                     //
              ",\"coordination_target\":", json_number(r.coordination_target),         //
+             ",\"coordination_scope\":", json_string(r.coordination_scope),           //
              ",\"cooker_version\":", json_string(r.cooker_version), "}",              //
              ",\"nu_mu\":", json_number(e.nu_mu),                                     //
              ",\"E_target\":", json_number(e.E_target),                               //
@@ -274,6 +293,8 @@ std::string to_json(const CalibrationEntry& e) {
              ",\"nu\":", json_number(e.nu),                                           //
              ",\"E_spread\":", json_number(e.E_spread),                               //
              ",\"nu_spread\":", json_number(e.nu_spread),                             //
+             ",\"bond_gap_factor\":", json_number(e.bond_gap_factor),                 //
+             ",\"bond_gap_factor_spread\":", json_number(e.bond_gap_factor_spread),   //
              ",\"failure_strain\":", json_number(e.failure_strain),                   //
              ",\"tensile_strength_target\":", json_number(e.tensile_strength_target), //
              ",\"n_particles\":", e.n_particles,                                      //

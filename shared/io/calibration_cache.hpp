@@ -5,13 +5,19 @@
 // reads it and never re-calibrates.
 //
 // Layout:
-//   attributes on /:  format = "fdem calibration cache", format_version = 1
+//   attributes on /:  format = "fdem calibration cache", format_version = 2
 //   /entries/<key>/   a group whose attributes are the entry's fields:
 //     key, recipe_name, recipe_radius_distribution, recipe_radius_spread,
-//     recipe_coordination_target, recipe_cooker_version, nu_mu, E_target,
-//     nu_target, E_mu, r_mu, E, nu, E_spread, nu_spread, failure_strain,
-//     tensile_strength_target, n_particles, n_seeds, block_size (3 doubles),
-//     version, config, created
+//     recipe_coordination_target, recipe_coordination_scope,
+//     recipe_cooker_version, nu_mu, E_target, nu_target, E_mu, r_mu, E, nu,
+//     E_spread, nu_spread, bond_gap_factor, bond_gap_factor_spread,
+//     failure_strain, tensile_strength_target, n_particles, n_seeds,
+//     block_size (3 doubles), version, config, created
+//
+// Format 1 (before the coordination scope and the bond gap factor) is refused
+// as a whole with a message saying so: its entries were packed with the mean
+// coordination over all spheres and carry no ε, so nothing in it could be used
+// the way format 2 entries are; recalibrate into a new file.
 //
 // Entries are scale-free: r_μ is relative to the particles' mean radius, E_μ
 // does not depend on absolute size, block_size is in units of the mean radius.
@@ -27,6 +33,9 @@
 
 namespace fdem {
 
+inline constexpr const char* calibration_cache_format = "fdem calibration cache";
+inline constexpr std::int64_t calibration_cache_format_version = 2;
+
 // How the reference block was packed: what makes two packings statistically
 // the same.
 struct CalibrationRecipe {
@@ -34,7 +43,10 @@ struct CalibrationRecipe {
   std::string radius_distribution = "uniform"; // "uniform", "normal" or "lognormal"
   double radius_spread = 0.0;                  // relative, as PackingMeta::radius_spread
   double coordination_target = 0.0;            // mean bonds per particle aimed at
-  std::string cooker_version;                  // letters, digits, '.', '_', '-', '+'
+  // Over which particles coordination_target is the mean (the cooker's
+  // CoordinationScope): "all", or "bulk" (depth ≥ 4 mean radii below the wall).
+  std::string coordination_scope = "all";
+  std::string cooker_version; // letters, digits, '.', '_', '-', '+'
 };
 
 struct CalibrationEntry {
@@ -49,6 +61,11 @@ struct CalibrationEntry {
   double nu = 0.0;        // achieved macroscopic ν (mean over seeds)
   double E_spread = 0.0;  // standard deviation over seeds, Pa
   double nu_spread = 0.0; // standard deviation over seeds
+  // The bond gap factor ε the recipe's automatic rule found on the reference
+  // blocks (mean and standard deviation over seeds): packing a region with this
+  // fixed ε gives it the calibrated micro-structure whatever its size.
+  double bond_gap_factor = std::numeric_limits<double>::quiet_NaN();
+  double bond_gap_factor_spread = std::numeric_limits<double>::quiet_NaN();
   double failure_strain =
       std::numeric_limits<double>::quiet_NaN(); // beam axial; NaN: not calibrated
   double tensile_strength_target = std::numeric_limits<double>::quiet_NaN(); // Pa; NaN: none
@@ -61,15 +78,18 @@ struct CalibrationEntry {
 };
 
 // The recipe part of a key:
-//   "recipe=<name>,cooker=<cooker_version>,dist=<distribution>,spread=<s>,z=<z>"
+//   "recipe=<name>,cooker=<cooker_version>,dist=<distribution>,spread=<s>,z=<z>,
+//    scope=<coordination_scope>"
 // Numbers are written in their shortest round-trip form (0.3, 2e+11), so equal
 // inputs give equal keys on every machine. Keys use only letters, digits and
 // ".,=+-_": safe as HDF5 group names and on a shell command line. InputError if
-// the name, version or distribution uses anything else.
+// the name, version or distribution uses anything else, or the scope is not
+// "all" or "bulk".
 std::string recipe_key(const CalibrationRecipe& recipe);
 
 // recipe_key(recipe) + ",nu_mu=<ν_μ>,E=<E>,nu=<ν>", e.g.
-//   "recipe=default,cooker=0.1.0,dist=uniform,spread=0.2,z=6,nu_mu=0.3,E=2e+11,nu=0.3"
+//   "recipe=default,cooker=0.1.0,dist=uniform,spread=0.2,z=6,scope=bulk,nu_mu=0.3,E=2e+11,
+//    nu=0.3"
 std::string calibration_key(const CalibrationRecipe& recipe, double nu_mu, double E_target,
                             double nu_target);
 
@@ -84,7 +104,9 @@ std::string calibration_entry_problem(const CalibrationEntry& entry);
 class CalibrationCache {
 public:
   // A missing file is an empty cache (put() creates it). An existing file that
-  // is not HDF5 or not a calibration cache is an InputError.
+  // is not HDF5, not a calibration cache, or of another format version
+  // (format 1: older than the coordination scope and bond gap factor) is an
+  // InputError.
   static CalibrationCache open(const std::filesystem::path& file);
 
   const std::filesystem::path& path() const { return path_; }
@@ -109,10 +131,11 @@ private:
 };
 
 // One JSON object on one line (calibrate --json): key, recipe{name,
-// radius_distribution, radius_spread, coordination_target, cooker_version},
-// nu_mu, E_target, nu_target, E_mu, r_mu, E, nu, E_spread, nu_spread,
-// failure_strain, tensile_strength_target, n_particles, n_seeds, block_size
-// [x, y, z], version, created, config. Non-finite numbers are null.
+// radius_distribution, radius_spread, coordination_target, coordination_scope,
+// cooker_version}, nu_mu, E_target, nu_target, E_mu, r_mu, E, nu, E_spread,
+// nu_spread, bond_gap_factor, bond_gap_factor_spread, failure_strain,
+// tensile_strength_target, n_particles, n_seeds, block_size [x, y, z], version,
+// created, config. Non-finite numbers are null.
 std::string to_json(const CalibrationEntry& entry);
 
 } // namespace fdem

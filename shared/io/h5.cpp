@@ -1,5 +1,6 @@
 #include "shared/io/h5.hpp"
 
+#include "shared/io/h5_heap_check.hpp"
 #include "shared/util/error.hpp"
 
 #include <H5Cpp.h>
@@ -292,6 +293,7 @@ File File::open_read(const fs::path& file) {
     is_hdf5 = false;
   }
   if (!is_hdf5) throw_input(name, ": not an HDF5 file (no HDF5 signature)");
+  check_global_heaps(file); // HDF5 1.10 trusts the sizes stored there (h5_heap_check.hpp)
   auto impl = std::make_unique<Impl>();
   impl->path = file;
   impl->name = name;

@@ -1,6 +1,7 @@
 #include "shared/mesh/generators.hpp"
 
 #include "shared/util/error.hpp"
+#include "shared/util/memory_budget.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -92,16 +93,48 @@ std::vector<double> uniform_line(double lo, double hi, Index n) {
   return line;
 }
 
-void check_cell_count(const char* what, std::size_t nx, std::size_t ny, std::size_t nz) {
-  const double cells = static_cast<double>(nx) * static_cast<double>(ny) * static_cast<double>(nz);
-  if (cells > kMaxCells)
-    throw_input(what, ": the requested sizes give ", cells, " cells, more than the limit ",
-                kMaxCells, " (check the element sizes)");
+// Peak bytes per kept cell of make_grid and the generators' group pass: the
+// element rows (8 H8 or 6 × 4 T4 node ids), the "all" group, the node rows and
+// the lattice index of each node (about one node per cell), the keep flags and
+// the lattice-to-node map.
+double bytes_per_cell(ElementType type) {
+  const double element_ids = type == ElementType::H8 ? 8.0 : 24.0;
+  const double elements = type == ElementType::H8 ? 1.0 : 6.0;
+  return sizeof(Index) * (element_ids + elements) + 3 * sizeof(double) + 3 * sizeof(Index) + 1.0 +
+         sizeof(Index);
 }
 
-} // namespace
+// Refused before any coordinate line or array is allocated: a cap on the count
+// (a typo in a size), then the memory the mesh itself would take.
+void check_cell_count(const char* what, double nx, double ny, double nz,
+                      ElementType type = ElementType::H8) {
+  const double cells = nx * ny * nz;
+  if (cells > kMaxCells)
+    throw_input(what, ": the requested sizes give ", nx, " × ", ny, " × ", nz, " = ", cells,
+                " cells, more than the limit ", kMaxCells, " (check the element sizes)");
+  const double elements = cells * (type == ElementType::H8 ? 1.0 : 6.0);
+  check_memory(cells * bytes_per_cell(type), cat(what, ": the mesh"),
+               cat(nx, " × ", ny, " × ", nz, " cells, ", elements,
+                   type == ElementType::H8 ? " H8" : " T4", " elements"),
+               "use larger elements");
+}
 
-std::vector<double> graded_grid_line(std::span<const GridStation> stations) {
+// The cells graded_grid_line gives each segment (its `total` and count), so a
+// generator can check the product before it builds any line.
+struct SegmentCells {
+  double total = 0.0; // ∫ ds / h
+  double cells = 0.0;
+};
+SegmentCells segment_cells(const GridStation& s0, const GridStation& s1) {
+  const double len = s1.position - s0.position, dh = s1.size - s0.size;
+  // With h(s) = ha + dh s / len, ∫ ds / h = len / dh ln(h / ha); a nearly
+  // uniform size takes the limit len / ha to avoid 0/0.
+  const bool uniform = std::abs(dh) <= 1e-9 * std::max(s0.size, s1.size);
+  const double total = uniform ? len / s0.size : len / dh * std::log(s1.size / s0.size);
+  return {total, std::max(1.0, std::round(total))};
+}
+
+void check_stations(std::span<const GridStation> stations) {
   if (stations.size() < 2)
     throw_input("graded grid line: ", stations.size(), " stations, at least 2 needed");
   for (std::size_t s = 0; s < stations.size(); ++s) {
@@ -113,19 +146,31 @@ std::vector<double> graded_grid_line(std::span<const GridStation> stations) {
       throw_input("graded grid line: station ", s, " at ", stations[s].position,
                   " does not follow the previous station (positions must increase strictly)");
   }
+}
+
+// Cells of the whole line; inf when a segment's count does not fit a double.
+double line_cells(std::span<const GridStation> stations) {
+  check_stations(stations);
+  double cells = 0.0;
+  for (std::size_t s = 0; s + 1 < stations.size(); ++s)
+    cells += segment_cells(stations[s], stations[s + 1]).cells;
+  return cells;
+}
+
+} // namespace
+
+std::vector<double> graded_grid_line(std::span<const GridStation> stations) {
+  const double all_cells = line_cells(stations);
+  if (all_cells > kMaxCells)
+    throw_input("graded grid line: ", all_cells, " cells, more than the limit ", kMaxCells,
+                " (sizes too small)");
   std::vector<double> line{stations.front().position};
   for (std::size_t s = 0; s + 1 < stations.size(); ++s) {
     const double a = stations[s].position, b = stations[s + 1].position;
     const double ha = stations[s].size, hb = stations[s + 1].size;
     const double len = b - a, dh = hb - ha;
-    // With h(s) = ha + dh s / len, ∫ ds / h = len / dh ln(h / ha); a nearly
-    // uniform size takes the limit len / ha to avoid 0/0.
     const bool uniform = std::abs(dh) <= 1e-9 * std::max(ha, hb);
-    const double total = uniform ? len / ha : len / dh * std::log(hb / ha);
-    const double cells = std::max(1.0, std::round(total));
-    if (cells > kMaxCells)
-      throw_input("graded grid line: segment ", s, " would get ", cells,
-                  " cells (sizes too small)");
+    const auto [total, cells] = segment_cells(stations[s], stations[s + 1]);
     const auto n = static_cast<Index>(cells);
     for (Index k = 1; k < n; ++k) {
       const double target = total * static_cast<double>(k) / static_cast<double>(n);
@@ -146,7 +191,7 @@ VolumeMesh make_grid(std::span<const double> xs, std::span<const double> ys,
   const Index nx = static_cast<Index>(xs.size()) - 1;
   const Index ny = static_cast<Index>(ys.size()) - 1;
   const Index nz = static_cast<Index>(zs.size()) - 1;
-  check_cell_count("grid", xs.size() - 1, ys.size() - 1, zs.size() - 1);
+  check_cell_count("grid", double(nx), double(ny), double(nz), type);
   auto lattice = [&](Index i, Index j, Index k) { return i + (nx + 1) * (j + (ny + 1) * k); };
 
   std::vector<char> kept(static_cast<std::size_t>(nx * ny * nz), 1);
@@ -225,8 +270,7 @@ VolumeMesh make_box(const Vec3& lo, const Vec3& hi, const std::array<Index, 3>& 
       throw_input("box: ", n[static_cast<std::size_t>(d)], " cells in direction ", d,
                   ", allowed: ≥ 1");
   }
-  check_cell_count("box", static_cast<std::size_t>(n[0]), static_cast<std::size_t>(n[1]),
-                   static_cast<std::size_t>(n[2]));
+  check_cell_count("box", double(n[0]), double(n[1]), double(n[2]), type);
   const auto xs = uniform_line(lo.x(), hi.x(), n[0]);
   const auto ys = uniform_line(lo.y(), hi.y(), n[1]);
   const auto zs = uniform_line(lo.z(), hi.z(), n[2]);
@@ -263,6 +307,8 @@ VolumeMesh make_notched_plate(const NotchedPlateSpec& spec) {
         {0.0, hn}, {y_tip_lo, hn}, {0.5 * spec.width, h}, {y_tip_hi, hn}, {spec.width, hn}};
   else
     y_stations = {{0.0, hn}, {y_tip_lo, hn}, {spec.width, h}};
+  check_cell_count(what, line_cells(x_stations), line_cells(y_stations), double(spec.layers),
+                   spec.type);
   const auto xs = graded_grid_line(x_stations);
   const auto ys = graded_grid_line(y_stations);
   const auto zs = uniform_line(0.0, spec.thickness, spec.layers);
@@ -317,6 +363,8 @@ VolumeMesh make_kalthoff_half_plate(const KalthoffSpec& spec) {
   const double h = spec.element_size, hn = spec.notch_element_size;
   const GridStation x_stations[] = {{0.0, h}, {spec.notch_length, hn}, {spec.length, h}};
   const GridStation y_stations[] = {{0.0, h}, {y_lo, hn}, {y_hi, hn}, {spec.height, h}};
+  check_cell_count(what, line_cells(x_stations), line_cells(y_stations), double(spec.layers),
+                   spec.type);
   const auto xs = graded_grid_line(x_stations);
   const auto ys = graded_grid_line(y_stations);
   const auto zs = uniform_line(0.0, spec.thickness, spec.layers);

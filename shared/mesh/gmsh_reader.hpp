@@ -22,10 +22,12 @@ namespace fdem {
 // types or has 3D elements other than H8/T4 (the message lists what was found),
 // or has an inverted element (named by its Gmsh element tag).
 //
-// Gmsh keeps global state: calls are serialised by a lock, and each call runs
-// its own gmsh::initialize() … gmsh::finalize() session (quiet, without reading
-// the user's Gmsh configuration files). Do not call it while the process uses the
-// Gmsh API elsewhere.
+// Gmsh runs in a forked child process, one gmsh::initialize() … gmsh::finalize()
+// session per call (quiet, without reading the user's Gmsh configuration
+// files), which only copies out what Gmsh read; the checks and the conversion
+// run here. So a malformed file that crashes Gmsh 4.8's parser, makes it loop
+// (past 60 s + 2 s per MB) or exhausts memory is an InputError as well, and the
+// calling process never holds Gmsh state. Calls are serialised by a lock.
 VolumeMesh read_gmsh(const std::filesystem::path& file);
 
 } // namespace fdem

@@ -16,12 +16,14 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 #include <numeric>
 #include <sstream>
 #include <utility>
+#include <vector>
 
 namespace fdem {
 namespace {
@@ -401,6 +403,26 @@ std::string head_bytes(const std::filesystem::path& file, std::size_t n) {
   return head;
 }
 
+// CGAL's binary STL reader welds corners through an ordered map of points, and
+// a NaN coordinate breaks that order (undefined behaviour; in practice the NaN
+// corner is silently welded to some other vertex): refuse non-finite corners
+// before CGAL sees them. The facet normals are not used, so they may be anything.
+void check_binary_stl_coordinates(const std::filesystem::path& file, std::uint32_t triangles) {
+  std::ifstream is(file, std::ios::binary);
+  is.seekg(84);
+  char record[50];
+  for (std::uint32_t t = 0; t < triangles; ++t) {
+    if (!is.read(record, sizeof record)) throw_input(file.string(), ": cannot read facet ", t);
+    for (int k = 0; k < 9; ++k) {
+      float x = 0;
+      std::memcpy(&x, record + 12 + 4 * k, 4); // after the normal; little-endian
+      if (!std::isfinite(x))
+        throw_input(file.string(), ": facet ", t, " corner ", k / 3,
+                    " has a non-finite coordinate (", x, ")");
+    }
+  }
+}
+
 // CGAL's STL reader guesses ASCII or binary and accepts a short file as an
 // empty binary one; decide here so that the error can say what is wrong.
 void check_stl_layout(const std::filesystem::path& file, std::uintmax_t size) {
@@ -412,8 +434,11 @@ void check_stl_layout(const std::filesystem::path& file, std::uintmax_t size) {
     std::uint32_t n = 0;
     std::memcpy(&n, head.data() + 80, 4); // little-endian, as the format says
     const std::uintmax_t expected = 84 + 50 * static_cast<std::uintmax_t>(n);
-    if (expected == size) return; // binary, even when the header starts with "solid"
-    if (says_solid) return;       // ASCII
+    if (expected == size) { // binary, even when the header starts with "solid"
+      check_binary_stl_coordinates(file, n);
+      return;
+    }
+    if (says_solid) return; // ASCII
     throw_input(file.string(), ": not a valid binary STL: the header declares ", n, " triangles (",
                 expected, " bytes) but the file has ", size, " bytes",
                 size < expected ? " (truncated, or not an STL file)" : " (not an STL file)");
@@ -423,29 +448,110 @@ void check_stl_layout(const std::filesystem::path& file, std::uintmax_t size) {
                 "the 84-byte binary header (", size, " bytes)");
 }
 
-// CGAL's OFF reader allocates what the header declares; a corrupt header must
-// not ask for gigabytes.
-void check_off_header(const std::filesystem::path& file, std::uintmax_t size) {
-  std::ifstream is(file);
-  std::string word;
-  if (!(is >> word) || word.size() < 3 || word.compare(word.size() - 3, 3, "OFF") != 0)
-    throw_input(file.string(), ": not an OFF file: it does not start with 'OFF'");
-  if (is >> std::ws && is.peek() == 'B') return; // binary OFF, sizes checked by CGAL's reads
-  std::string line;
-  long long nv = -1, nf = -1;
-  while (std::getline(is, line)) {
-    const auto start = line.find_first_not_of(" \t\r");
-    if (start == std::string::npos || line[start] == '#') continue;
-    std::istringstream counts(line);
+// OFF is read here rather than by CGAL's reader, which trusts the file: it
+// allocates whatever size a face declares and converts face entries from double
+// to std::size_t unchecked (undefined for "1e30" or "-1"; found by fuzzing).
+// ASCII only: "[ST][C][N]OFF", the counts "V F E", then V vertex records and F
+// face records, each one line (blank lines and '#' comments skipped, a '#' ends
+// a line). A vertex is its first three numbers, a face "n i_1 ... i_n"; further
+// numbers (normals, colours, texture coordinates) are ignored.
+class OffReader {
+public:
+  OffReader(const std::filesystem::path& file, std::uintmax_t size)
+      : name_(file.string()), size_(size), in_(file, std::ios::binary) {}
+
+  Soup read() {
+    std::string word;
+    if (!(in_ >> word) || word.size() < 3 || word.compare(word.size() - 3, 3, "OFF") != 0)
+      fail("not an OFF file: it does not start with 'OFF'");
+    const std::string prefix = word.substr(0, word.size() - 3);
+    if (prefix.find_first_not_of("STCN") != std::string::npos)
+      fail(cat("'", word, "' files are not supported (allowed: OFF, COFF, NOFF, STOFF; no ",
+               "homogeneous or n-dimensional variants)"));
+    std::string rest;
+    std::getline(in_, rest);
+    if (const auto hash = rest.find('#'); hash != std::string::npos) rest.resize(hash);
+    if (rest.find("BINARY") != std::string::npos)
+      fail("binary OFF is not supported (write it as ASCII OFF, STL or OBJ)");
+    if (rest.find_first_not_of(" \t\r") == std::string::npos && !next_record(rest))
+      fail("not a valid OFF file: no vertex/face counts after 'OFF'");
+    std::istringstream counts(rest);
+    long long nv = -1, nf = -1;
     counts >> nv >> nf;
-    break;
+    // Each vertex takes at least 6 bytes ("0 0 0\n"), each face 8 ("3 0 1 2\n"):
+    // checked before anything is allocated.
+    if (!counts || nv < 0 || nf < 0 || 6 * static_cast<std::uintmax_t>(nv) > size_ ||
+        8 * static_cast<std::uintmax_t>(nf) > size_)
+      fail(cat("not a valid OFF file: bad vertex/face counts in the header (", nv, " vertices, ",
+               nf, " faces for a ", size_, "-byte file)"));
+
+    Soup soup;
+    auto& [points, polygons] = soup;
+    points.reserve(static_cast<std::size_t>(nv));
+    polygons.reserve(static_cast<std::size_t>(nf));
+    std::string line;
+    for (long long v = 0; v < nv; ++v) {
+      if (!next_record(line))
+        fail(cat("truncated: the header declares ", nv, " vertices, the file ends after ", v));
+      const std::vector<double> xyz = numbers(line, 3);
+      if (xyz.size() < 3) fail(cat("vertex ", v, ": expected 3 coordinates, got '", line, "'"));
+      points.emplace_back(xyz[0], xyz[1], xyz[2]);
+    }
+    for (long long f = 0; f < nf; ++f) {
+      if (!next_record(line))
+        fail(cat("truncated: the header declares ", nf, " faces, the file ends after ", f));
+      std::istringstream items(line);
+      long long n = -1;
+      if (!(items >> n) || n < 1)
+        fail(cat("face ", f, ": expected a vertex count >= 1, got '", line, "'"));
+      if (n != 3)
+        fail(cat("face ", f, " has ", n,
+                 " vertices; only triangles are supported (triangulate the surface first)"));
+      std::vector<std::size_t> ids;
+      for (long long k = 0; k < n; ++k) {
+        long long id = -1;
+        if (!(items >> id))
+          fail(cat("face ", f, ": expected ", n, " vertex ids, got '", line, "'"));
+        if (id < 0 || id >= nv)
+          fail(cat("face ", f, " refers to vertex ", id, ", but the vertex ids are 0..", nv - 1));
+        ids.push_back(static_cast<std::size_t>(id));
+      }
+      polygons.push_back(std::move(ids));
+    }
+    return soup;
   }
-  // Each ASCII vertex takes at least 6 bytes ("0 0 0\n"), each face 8 ("3 0 1 2\n").
-  if (nv < 0 || nf < 0 || 6 * static_cast<std::uintmax_t>(nv) > size ||
-      8 * static_cast<std::uintmax_t>(nf) > size)
-    throw_input(file.string(), ": not a valid OFF file: bad vertex/face counts in the header (", nv,
-                " vertices, ", nf, " faces for a ", size, "-byte file)");
-}
+
+private:
+  [[noreturn]] void fail(const std::string& what) const { throw_input(name_, ": ", what); }
+
+  // The next line that is not blank or a comment, with any comment cut off.
+  bool next_record(std::string& line) {
+    while (std::getline(in_, line)) {
+      if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+      if (line.find_first_not_of(" \t\r") != std::string::npos) return true;
+    }
+    return false;
+  }
+
+  // Up to `count` leading numbers of a line ("nan" and "inf" included: the
+  // shell check names the vertex).
+  static std::vector<double> numbers(const std::string& line, std::size_t count) {
+    std::vector<double> out;
+    const char* p = line.c_str();
+    while (out.size() < count) {
+      char* end = nullptr;
+      const double x = std::strtod(p, &end);
+      if (end == p) break;
+      out.push_back(x);
+      p = end;
+    }
+    return out;
+  }
+
+  std::string name_;
+  std::uintmax_t size_;
+  std::ifstream in_;
+};
 
 Soup read_soup(const std::filesystem::path& file, const std::string& ext, std::uintmax_t size) {
   Soup soup;
@@ -461,9 +567,8 @@ Soup read_soup(const std::filesystem::path& file, const std::string& ext, std::u
       std::ifstream is(file);
       ok = CGAL::IO::read_OBJ(is, points, polygons);
     } else {
-      check_off_header(file, size);
-      std::ifstream is(file);
-      ok = CGAL::IO::read_OFF(is, points, polygons);
+      soup = OffReader(file, size).read();
+      ok = true;
     }
   } catch (const InputError&) {
     throw;

@@ -25,8 +25,11 @@ struct ShellReport {
   Index unreferenced_vertices_removed = 0; // vertices no triangle uses, dropped
 };
 
-// Reads STL (ASCII or binary), OBJ or OFF, chosen by extension
-// (case-insensitive), through CGAL's IO, then validates as make_valid_shell().
+// Reads STL (ASCII or binary), OBJ or OFF (ASCII), chosen by extension
+// (case-insensitive), STL and OBJ through CGAL's IO and OFF with our own reader
+// (CGAL's trusts the sizes in the file), then validates as make_valid_shell().
+// Sizes declared in a file are checked against its length before anything is
+// allocated.
 // Throws InputError naming the file and the problem (and a face or vertex id).
 // Ids in messages count from 0 in file order (faces and vertices as stored;
 // identical STL corners are welded first, in order of appearance).

@@ -89,7 +89,8 @@ TEST_F(CalibrateProgram, JsonCarriesTheDocumentedFields) {
        {"\"key\":", "\"E_mu\":", "\"r_mu\":", "\"nu_mu\":", "\"E\":", "\"nu\":", "\"E_spread\":",
         "\"nu_spread\":", "\"failure_strain\":", "\"n_particles\":", "\"recipe\":{",
         "\"radius_distribution\":", "\"radius_spread\":", "\"coordination_target\":",
-        "\"cooker_version\":"})
+        "\"coordination_scope\":\"all\"",
+        "\"cooker_version\":", "\"bond_gap_factor\":", "\"bond_gap_factor_spread\":"})
     EXPECT_NE(json_->find(field), std::string::npos) << field << " missing in " << *json_;
   EXPECT_EQ(json_->front(), '{');
   EXPECT_EQ(json_->find('\n'), json_->size() - 1); // one line
@@ -108,6 +109,12 @@ TEST_F(CalibrateProgram, EntryRoundTripsAndIsFoundWithoutRecalibrating) {
   EXPECT_LT(e->r_mu, 1.0);
   EXPECT_TRUE(std::isnan(e->failure_strain));
   EXPECT_NE(e->config.find("test: yes"), std::string::npos);
+  // The ε the blocks were bonded with (the two seeds' mean): the default recipe's rule, 2M/N =
+  // 6.2, needs a wider gap the smaller the block (measured 0.14 at 300 spheres, 0.04 at 10^4).
+  EXPECT_GT(e->bond_gap_factor, 0.0);
+  EXPECT_LT(e->bond_gap_factor, 0.4);
+  EXPECT_GE(e->bond_gap_factor_spread, 0.0);
+  EXPECT_EQ(e->recipe.coordination_scope, "all");
 
   log::Capture log(log::Level::info);
   std::ostringstream out;
@@ -142,7 +149,9 @@ TEST_F(CalibrateProgram, CorruptedOrMismatchedEntriesAreRefused) {
       damaged("mismatched.h5", [&](h5::File& f) { f.write_attribute(group, "nu_target", 0.25); });
   const fs::path missing =
       damaged("missing.h5", [&](h5::File& f) { f.remove_attribute(group, "E_mu"); });
-  for (const fs::path& file : {negative, mismatched, missing}) {
+  const fs::path no_gap =
+      damaged("no_gap.h5", [&](h5::File& f) { f.remove_attribute(group, "bond_gap_factor"); });
+  for (const fs::path& file : {negative, mismatched, missing, no_gap}) {
     EXPECT_THROW(CalibrationCache::open(file).find(key), InputError) << file;
     const ProgramRun show =
         run_program("--show '" + key + "' --cache " + file.string(), scratch("show.err"));
@@ -153,6 +162,19 @@ TEST_F(CalibrateProgram, CorruptedOrMismatchedEntriesAreRefused) {
     std::ostringstream out;
     log::Capture quiet(log::Level::warn);
     EXPECT_THROW(run_calibrate(ask, "", out), InputError) << file;
+  }
+  // A cache of format 1 (before the coordination scope and the bond gap factor) is refused as a
+  // whole, with what to do, by every command.
+  const fs::path old = damaged("format1.h5", [&](h5::File& f) {
+    f.write_attribute("/", "format_version", std::int64_t{1});
+    f.remove_attribute(group, "bond_gap_factor");
+  });
+  for (const std::string& args :
+       {std::string("--list"), "--show '" + key + "'", std::string("--E 2e11 --nu 0.3")}) {
+    const ProgramRun run = run_program(args + " --cache " + old.string(), scratch("old.err"));
+    EXPECT_EQ(run.exit_code, 2) << args << ": " << run.err;
+    EXPECT_NE(run.err.find("format_version 1 is older than 2"), std::string::npos) << run.err;
+    EXPECT_NE(run.err.find("recalibrate into a new one"), std::string::npos) << run.err;
   }
   const fs::path garbage = scratch("garbage.h5");
   std::ofstream(garbage) << "not an HDF5 file";

@@ -274,6 +274,100 @@ TEST(Cook, FixedGapFactorBondsByTheRule) {
   EXPECT_GT(wider.quality.coordination_mean, res.quality.coordination_mean + 0.5);
 }
 
+// Mean coordination of the spheres at depth ≥ 4 r̄ below the faces of the box
+// [0, side]³, from the bonds and the analytic depth (not the cooker's).
+struct BulkCoordination {
+  Index spheres = 0;
+  double mean = 0;
+};
+BulkCoordination bulk_coordination_in_cube(const Packing& p, double side, double r_mean) {
+  std::vector<Index> z(p.num_particles(), 0);
+  for (Index k = 0; k < p.num_bonds(); ++k) {
+    ++z[p.pairs(k, 0)];
+    ++z[p.pairs(k, 1)];
+  }
+  BulkCoordination b;
+  Index ends = 0;
+  for (Index i = 0; i < p.num_particles(); ++i) {
+    const Vec3 x = p.position.row(i).transpose();
+    const double depth = std::min(x.minCoeff(), side - x.maxCoeff());
+    if (depth < bulk_depth_factor * r_mean) continue;
+    ++b.spheres;
+    ends += z[i];
+  }
+  b.mean = b.spheres ? double(ends) / double(b.spheres) : 0.0;
+  return b;
+}
+
+TEST(Cook, BulkScopeHitsTheTargetInTheBulkAtEverySize) {
+  // The same cube filled with about 3000 and 12000 spheres: the wall layer holds
+  // about 2/3 and 1/2 of them. ε is the smallest gap at which the bond ends on
+  // bulk spheres reach round(C N_b); the last bond adds at most 2, so the bulk
+  // mean is C within 1.5/N_b whatever the size (the target is exact, not
+  // statistical). Scope all misses it, by an amount that changes with size.
+  const Part pt = part("cube");
+  double bulk_all_previous = 0;
+  for (const double n : {3000.0, 12000.0}) {
+    SCOPED_TRACE(n);
+    CookConfig cfg = config_for(pt.volume, n);
+    cfg.quality_samples = 0;
+    cfg.coordination_scope = CoordinationScope::bulk;
+    const CookResult res = cook(pt.shell, cfg);
+    const Packing& p = res.packing;
+    const BulkCoordination b = bulk_coordination_in_cube(p, 0.02, cfg.radii.mean_radius());
+    ASSERT_GT(b.spheres, n / 4);
+    EXPECT_NEAR(b.mean, cfg.coordination, 1.5 / double(b.spheres));
+    EXPECT_EQ(res.quality.bulk_particles, b.spheres);
+    EXPECT_NEAR(res.quality.coordination_mean_bulk, b.mean, 1e-12);
+    // ε bonds every pair, wall spheres included; their lower coordination pulls
+    // the overall mean below the target.
+    expect_bond_rule(p, res.quality.gap_factor);
+    EXPECT_LT(res.quality.coordination_mean, cfg.coordination - 0.2);
+    EXPECT_NE(p.meta.config.find("coordination_scope: bulk\n"), std::string::npos);
+    EXPECT_EQ(p.meta.quality.at("coordination_scope_bulk"), 1.0);
+
+    CookConfig all = cfg;
+    all.coordination_scope = CoordinationScope::all;
+    const CookResult ra = cook(pt.shell, all);
+    const BulkCoordination ba =
+        bulk_coordination_in_cube(ra.packing, 0.02, cfg.radii.mean_radius());
+    EXPECT_NEAR(2.0 * ra.packing.num_bonds() / ra.packing.num_particles(), cfg.coordination,
+                1.0 / n);
+    EXPECT_GT(ba.mean, cfg.coordination + 0.3);
+    EXPECT_GT(ra.quality.gap_factor, res.quality.gap_factor);
+    EXPECT_NE(ra.packing.meta.config.find("coordination_scope: all\n"), std::string::npos);
+    EXPECT_EQ(ra.packing.meta.quality.at("coordination_scope_bulk"), 0.0);
+    if (bulk_all_previous > 0) {
+      EXPECT_LT(ba.mean, bulk_all_previous - 0.1);
+    }
+    bulk_all_previous = ba.mean;
+  }
+}
+
+TEST(Cook, BulkScopeNeedsEnoughBulkSpheres) {
+  // About 400 spheres in the cube: a bulk 4 r̄ below the wall holds a few dozen.
+  const Part pt = part("cube");
+  CookConfig cfg = config_for(pt.volume, 400);
+  cfg.quality_samples = 0;
+  cfg.coordination_scope = CoordinationScope::bulk;
+  try {
+    cook(pt.shell, cfg);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("coordination scope bulk: only "), std::string::npos) << m;
+    EXPECT_NE(m.find("at least " + std::to_string(min_bulk_spheres)), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  // A fixed ε needs no bulk: the scope does not apply.
+  cfg.bond_gap_factor = 0.02;
+  const CookResult res = cook(pt.shell, cfg);
+  EXPECT_EQ(res.quality.gap_factor, 0.02);
+  EXPECT_EQ(res.packing.meta.config.find("coordination_scope"), std::string::npos);
+  EXPECT_EQ(coordination_scope_from_string("bulk"), CoordinationScope::bulk);
+  EXPECT_THROW(coordination_scope_from_string("wall"), InputError);
+}
+
 TEST(Cook, OtherRadiusLawsFollowTheirDistribution) {
   const Part pt = part("sphere");
   for (const RadiusKind kind : {RadiusKind::normal, RadiusKind::lognormal}) {

@@ -66,6 +66,28 @@ TEST(CookerCli, NonConvergenceExitsOne) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST(CookerCli, CoordinationScopeBulkIsRecordedAndNeedsABulk) {
+  const std::string cube = " --shell " + shell_file("cube.stl") + " --radius-spread 0.25 --seed 2";
+  // About 5000 spheres of mean radius 0.6 mm in the 20 mm cube, 2000 of them in the bulk.
+  const fs::path out = scratch("bulk.h5");
+  ASSERT_EQ(run(cube + " --radius-mean 0.6e-3 --coordination-scope bulk --quality-samples 0 -o " +
+                out.string()),
+            0);
+  const Packing p = read_packing(out);
+  EXPECT_NE(p.meta.config.find("coordination_scope: bulk\n"), std::string::npos) << p.meta.config;
+  EXPECT_EQ(p.meta.quality.at("coordination_scope_bulk"), 1.0);
+  const double n_bulk = p.meta.quality.at("bulk_particles");
+  EXPECT_GT(n_bulk, 1000);
+  EXPECT_NEAR(p.meta.quality.at("coordination_mean_bulk"), 6.2, 1.5 / n_bulk);
+  EXPECT_LT(p.meta.coordination_mean, 6.0);
+  // Too few bulk spheres (about 400 spheres in all), or an unknown scope: exit 2, no file.
+  const fs::path bad = scratch("bulk_bad.h5");
+  fs::remove(bad);
+  EXPECT_EQ(run(cube + " --radius-mean 1.2e-3 --coordination-scope bulk -o " + bad.string()), 2);
+  EXPECT_EQ(run(cube + " --radius-mean 0.6e-3 --coordination-scope wall -o " + bad.string()), 2);
+  EXPECT_FALSE(fs::exists(bad));
+}
+
 class CookerCliShell : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(CookerCliShell, WritesAReproduciblePackingAndItsXdmf) {

@@ -28,6 +28,7 @@ CalibrationRecipe default_recipe() {
   r.radius_distribution = "uniform";
   r.radius_spread = 0.2;
   r.coordination_target = 6.0;
+  r.coordination_scope = "bulk";
   r.cooker_version = "0.1.0";
   return r;
 }
@@ -44,6 +45,8 @@ CalibrationEntry sample_entry(double E_target = 200e9, double nu_target = 0.3) {
   e.nu = 0.298;
   e.E_spread = 1.5e9;
   e.nu_spread = 4e-3;
+  e.bond_gap_factor = 0.0182;
+  e.bond_gap_factor_spread = 0.002;
   e.failure_strain = std::numeric_limits<double>::quiet_NaN();
   e.tensile_strength_target = 400e6;
   e.n_particles = 10'123;
@@ -69,7 +72,8 @@ TEST(CalibrationKey, IsDeterministicReadableAndGroupSafe) {
   const CalibrationRecipe r = default_recipe();
   const std::string key = calibration_key(r, 0.3, 200e9, 0.3);
   EXPECT_EQ(key,
-            "recipe=default,cooker=0.1.0,dist=uniform,spread=0.2,z=6,nu_mu=0.3,E=2e+11,nu=0.3");
+            "recipe=default,cooker=0.1.0,dist=uniform,spread=0.2,z=6,scope=bulk,nu_mu=0.3,E=2e+11,"
+            "nu=0.3");
   EXPECT_EQ(calibration_key(r, 0.3, 200e9, 0.3), key);
   EXPECT_EQ(key.rfind(recipe_key(r), 0), 0u); // the recipe part is a prefix
   EXPECT_TRUE(std::all_of(key.begin(), key.end(), [](char c) {
@@ -86,6 +90,13 @@ TEST(CalibrationKey, IsDeterministicReadableAndGroupSafe) {
   other = r;
   other.radius_distribution = "lognormal";
   EXPECT_NE(calibration_key(other, 0.3, 200e9, 0.3), key);
+  // The coordination scope changes the packing, hence the key: an entry calibrated with the
+  // mean over all spheres is never found for the bulk scope, nor the other way round.
+  other = r;
+  other.coordination_scope = "all";
+  EXPECT_NE(recipe_key(other), recipe_key(r));
+  EXPECT_NE(calibration_key(other, 0.3, 200e9, 0.3), key);
+  EXPECT_NE(recipe_key(other).find(",scope=all"), std::string::npos);
 }
 
 TEST(CalibrationKey, RefusesUnsafeNames) {
@@ -100,6 +111,9 @@ TEST(CalibrationKey, RefusesUnsafeNames) {
   r = default_recipe();
   r.cooker_version = "";
   EXPECT_THROW(recipe_key(r), InputError);
+  r = default_recipe();
+  r.coordination_scope = "wall";
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { recipe_key(r); }), "wall", "all, bulk");
 }
 
 TEST(CalibrationCache, MissingFileIsAnEmptyCache) {
@@ -116,11 +130,13 @@ void expect_same(const CalibrationEntry& a, const CalibrationEntry& b) {
   EXPECT_EQ(a.recipe.radius_distribution, b.recipe.radius_distribution);
   EXPECT_EQ(a.recipe.radius_spread, b.recipe.radius_spread);
   EXPECT_EQ(a.recipe.coordination_target, b.recipe.coordination_target);
+  EXPECT_EQ(a.recipe.coordination_scope, b.recipe.coordination_scope);
   EXPECT_EQ(a.recipe.cooker_version, b.recipe.cooker_version);
   for (auto field :
        {&CalibrationEntry::nu_mu, &CalibrationEntry::E_target, &CalibrationEntry::nu_target,
         &CalibrationEntry::E_mu, &CalibrationEntry::r_mu, &CalibrationEntry::E,
         &CalibrationEntry::nu, &CalibrationEntry::E_spread, &CalibrationEntry::nu_spread,
+        &CalibrationEntry::bond_gap_factor, &CalibrationEntry::bond_gap_factor_spread,
         &CalibrationEntry::failure_strain, &CalibrationEntry::tensile_strength_target}) {
     const double x = a.*field, y = b.*field;
     EXPECT_TRUE(x == y || (std::isnan(x) && std::isnan(y))) << x << " vs " << y;
@@ -199,6 +215,9 @@ TEST(CalibrationCache, PutRefusesBadEntriesAndKeepsTheFile) {
   CalibrationEntry no_particles = sample_entry(190e9, 0.3);
   no_particles.n_particles = 0;
   EXPECT_MESSAGE_HAS(message_of<InputError>([&] { cache.put(no_particles); }), "n_particles");
+  CalibrationEntry no_gap = sample_entry(190e9, 0.3);
+  no_gap.bond_gap_factor = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { cache.put(no_gap); }), "bond_gap_factor");
 
   EXPECT_EQ(read_bytes(dir / "cache.h5"), before);
   EXPECT_EQ(listing(dir), std::vector<std::string>{"cache.h5"});
@@ -255,6 +274,38 @@ TEST(CalibrationCache, FindRefusesCorruptOrMismatchedEntries) {
     f.write_attribute(g, "block_size", std::span<const double>(std::vector<double>{1, 2}));
   });
   EXPECT_MESSAGE_HAS(msg, "attribute block_size of /entries/" + key, "shape (2)", "(3)");
+
+  msg = find_after("cache_no_gap", [](h5::File& f, const std::string& g) {
+    f.remove_attribute(g, "bond_gap_factor");
+  });
+  EXPECT_MESSAGE_HAS(msg, "cache.h5", "attribute bond_gap_factor of /entries/" + key, "missing");
+}
+
+TEST(CalibrationCache, RefusesFormatOneFilesAsAWhole) {
+  // A cache written before the coordination scope and the bond gap factor: format_version 1,
+  // entries without recipe_coordination_scope, bond_gap_factor, bond_gap_factor_spread.
+  const fs::path file = scratch_dir("cache_format_1") / "cache.h5";
+  CalibrationCache cache = CalibrationCache::open(file);
+  const CalibrationEntry e = sample_entry();
+  cache.put(e);
+  const std::string key = calibration_key(e.recipe, e.nu_mu, e.E_target, e.nu_target);
+  {
+    h5::File f = h5::File::open_rw(file);
+    f.write_attribute("/", "format_version", std::int64_t{1});
+    for (const char* name :
+         {"recipe_coordination_scope", "bond_gap_factor", "bond_gap_factor_spread"})
+      f.remove_attribute("/entries/" + key, name);
+    f.close();
+  }
+  const std::string before = read_bytes(file);
+  const std::string msg = message_of<InputError>([&] { CalibrationCache::open(file); });
+  EXPECT_MESSAGE_HAS(msg, "cache.h5", "format_version 1 is older than 2", "bond gap factor",
+                     "recalibrate");
+  EXPECT_EQ(msg.find('\n'), std::string::npos);
+  EXPECT_THROW(cache.find(key), InputError);
+  EXPECT_THROW(cache.keys(), InputError);
+  EXPECT_THROW(cache.put(sample_entry(190e9, 0.3)), InputError); // nothing added to it
+  EXPECT_EQ(read_bytes(file), before);
 }
 
 TEST(CalibrationCache, RefusesFilesThatAreNotCaches) {
@@ -289,7 +340,9 @@ TEST(CalibrationJson, HasTheKeysCalibrateJsonPromises) {
         std::string("\"failure_strain\":null"), std::string("\"n_particles\":10123"),
         std::string(
             "\"recipe\":{\"name\":\"default\",\"radius_distribution\":\"uniform\","
-            "\"radius_spread\":0.2,\"coordination_target\":6,\"cooker_version\":\"0.1.0\"}"),
+            "\"radius_spread\":0.2,\"coordination_target\":6,\"coordination_scope\":\"bulk\","
+            "\"cooker_version\":\"0.1.0\"}"),
+        std::string("\"bond_gap_factor\":0.0182"), std::string("\"bond_gap_factor_spread\":0.002"),
         std::string("\"block_size\":[20,20,40]"),
         std::string(R"("config":"E: 2e11\nnu: 0.3\nnote: \"quoted\" \\ back\tslash\u0001")")})
     EXPECT_NE(json.find(part), std::string::npos) << "missing " << part << "\nin " << json;
