@@ -12,63 +12,87 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
                                           MatX3d& angular_velocity) {
   CompatibilityResult out;
   const Index n = in.reference->rows();
+  const auto sz = [](Index i) { return static_cast<std::size_t>(i); };
   if (in.coupled.empty()) return out;
+  FDEM_ASSERT(in.target_displacement.rows() == static_cast<Index>(in.coupled.size()));
   const Eigen::SparseMatrix<double> k =
       assemble_beam_tangent(*in.reference, *in.orientation0, in.beams->pairs, in.beams->stiffness,
                             in.beams->ends, in.beams->broken);
-  // Dof classes: r (solved), c (prescribed translations of coupled DEs), and fixed (DEs
-  // that are not movable): only r and c enter.
-  std::vector<int> cls(static_cast<std::size_t>(6 * n), 2); // 0 r, 1 c, 2 fixed
+  // Dof classes: r (solved), p (prescribed change: the coupled DEs), and fixed (the DEs
+  // outside `movable`, unchanged): only r and p enter.
+  std::vector<int> cls(sz(6 * n), 2); // 0 r, 1 p, 2 fixed
   for (Index p = 0; p < n; ++p)
-    if (in.movable[static_cast<std::size_t>(p)])
-      for (int a = 0; a < 6; ++a) cls[static_cast<std::size_t>(6 * p + a)] = 0;
-  for (const Index p : in.coupled)
-    for (int a = 0; a < 3; ++a) cls[static_cast<std::size_t>(6 * p + a)] = 1;
-  std::vector<Index> r_index(static_cast<std::size_t>(6 * n), -1);
-  Index nr = 0;
-  for (Index d = 0; d < 6 * n; ++d)
-    if (cls[static_cast<std::size_t>(d)] == 0) r_index[static_cast<std::size_t>(d)] = nr++;
-  // ΔU_c = U_c^t − U_c per coupled dof.
-  Eigen::VectorXd du_c = Eigen::VectorXd::Zero(6 * n), dv_c = Eigen::VectorXd::Zero(6 * n);
+    if (in.movable[sz(p)])
+      for (int a = 0; a < 6; ++a) cls[sz(6 * p + a)] = 0;
+  // ΔU_p (the prescribed change) per dof, displacements and velocities.
+  Eigen::VectorXd du_p = Eigen::VectorXd::Zero(6 * n), dv_p = Eigen::VectorXd::Zero(6 * n);
   for (std::size_t k2 = 0; k2 < in.coupled.size(); ++k2) {
     const Index p = in.coupled[k2];
+    const Index row = static_cast<Index>(k2);
     for (int a = 0; a < 3; ++a) {
-      du_c[6 * p + a] = displacement(p, a) - in.target_displacement(static_cast<Index>(k2), a);
-      dv_c[6 * p + a] = velocity(p, a) - in.target_velocity(static_cast<Index>(k2), a);
+      cls[sz(6 * p + a)] = 1;
+      du_p[6 * p + a] = in.target_displacement(row, a) - displacement(p, a);
+      dv_p[6 * p + a] = in.target_velocity(row, a) - velocity(p, a);
     }
-    out.max_coupled_change =
-        std::max(out.max_coupled_change,
-                 (displacement.row(p) - in.target_displacement.row(static_cast<Index>(k2))).norm());
+    if (in.hold_coupled_rotations)
+      for (int a = 3; a < 6; ++a) cls[sz(6 * p + a)] = 1;
+    out.max_coupled_change = std::max(
+        out.max_coupled_change, (displacement.row(p) - in.target_displacement.row(row)).norm());
   }
+  std::vector<Index> r_index(sz(6 * n), -1);
+  Index nr = 0;
+  for (Index d = 0; d < 6 * n; ++d)
+    if (cls[sz(d)] == 0) r_index[sz(d)] = nr++;
   std::vector<Eigen::Triplet<double>> t;
   Eigen::VectorXd rhs_u = Eigen::VectorXd::Zero(nr), rhs_v = Eigen::VectorXd::Zero(nr);
+  Eigen::VectorXd diag = Eigen::VectorXd::Zero(nr);
   for (Index col = 0; col < k.outerSize(); ++col)
     for (Eigen::SparseMatrix<double>::InnerIterator it(k, col); it; ++it) {
-      const Index row = it.row();
-      const Index ri = r_index[static_cast<std::size_t>(row)];
+      const Index ri = r_index[sz(it.row())];
       if (ri < 0) continue;
-      const int cc = cls[static_cast<std::size_t>(col)];
-      if (cc == 0)
-        t.emplace_back(ri, r_index[static_cast<std::size_t>(col)], it.value());
-      else if (cc == 1) {
-        rhs_u[ri] += it.value() * du_c[col];
-        rhs_v[ri] += it.value() * dv_c[col];
+      const int cc = cls[sz(col)];
+      if (cc == 0) {
+        const Index ci = r_index[sz(col)];
+        t.emplace_back(ri, ci, it.value());
+        if (ci == ri) diag[ri] += it.value();
+      } else if (cc == 1) {
+        rhs_u[ri] -= it.value() * du_p[col];
+        rhs_v[ri] -= it.value() * dv_p[col];
       }
     }
-  if (nr == 0) {
-    out.solved = true;
-  } else {
+  // A runaway solution (an ill-posed system despite the shift) is refused; the floor keeps a
+  // correction of round-off size (a state that needs none) from counting as one.
+  const double extent =
+      (in.reference->colwise().maxCoeff() - in.reference->colwise().minCoeff()).norm();
+  const double scale = std::max(du_p.cwiseAbs().maxCoeff(), 1e-12 * extent);
+  if (nr > 0) {
+    // The shift that pins what nothing prescribed holds (see the header); a dof without any
+    // stiffness (a sphere without beams) gets the mean diagonal of its kind.
+    double mean_t = 0, mean_r = 0;
+    Index count_t = 0, count_r = 0;
+    for (Index d = 0; d < 6 * n; ++d) {
+      const Index ri = r_index[sz(d)];
+      if (ri < 0 || !(diag[ri] > 0)) continue;
+      (d % 6 < 3 ? mean_t : mean_r) += diag[ri];
+      ++(d % 6 < 3 ? count_t : count_r);
+    }
+    mean_t = count_t ? mean_t / static_cast<double>(count_t) : 1.0;
+    mean_r = count_r ? mean_r / static_cast<double>(count_r) : 1.0;
+    for (Index d = 0; d < 6 * n; ++d) {
+      const Index ri = r_index[sz(d)];
+      if (ri < 0) continue;
+      const double base = diag[ri] > 0 ? diag[ri] : (d % 6 < 3 ? mean_t : mean_r);
+      t.emplace_back(ri, ri, 1e-10 * base);
+    }
     Eigen::SparseMatrix<double> krr(nr, nr);
     krr.setFromTriplets(t.begin(), t.end());
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(krr);
     if (ldlt.info() != Eigen::Success) return out;
     const Eigen::VectorXd dur = ldlt.solve(rhs_u), dvr = ldlt.solve(rhs_v);
     if (ldlt.info() != Eigen::Success || !dur.allFinite() || !dvr.allFinite()) return out;
-    // A free-floating movable cluster makes K_rr singular; LDLT then returns huge values.
-    const double scale = std::max(du_c.cwiseAbs().maxCoeff(), 1e-300);
     if (dur.cwiseAbs().maxCoeff() > 1e3 * scale) return out;
     for (Index d = 0; d < 6 * n; ++d) {
-      const Index ri = r_index[static_cast<std::size_t>(d)];
+      const Index ri = r_index[sz(d)];
       if (ri < 0) continue;
       const Index p = d / 6;
       const int a = static_cast<int>(d % 6);
@@ -81,8 +105,8 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
         angular_velocity(p, a - 3) += dvr[ri];
       }
     }
-    out.solved = true;
   }
+  out.solved = true;
   for (std::size_t k2 = 0; k2 < in.coupled.size(); ++k2) {
     const Index p = in.coupled[k2];
     displacement.row(p) = in.target_displacement.row(static_cast<Index>(k2));

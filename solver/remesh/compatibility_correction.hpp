@@ -6,13 +6,24 @@
 // differ by the strain times the lever arm (ε d, and ε̇ d for velocities), so the
 // coupling starts from an incompatible state. The correction prescribes the coupled DEs'
 // translations U_c so that their points X* sit where the FE face is, and moves the other
-// dofs U_r (free DEs' translations, every rotation) so that the beam forces stay those of
-// the transferred state, eq. 45–46:
-//   K_rr U_r = F_r^t − K_rc U_c,   F^t = K U^t   ⇔   ΔU_r = K_rr⁻¹ K_rc (U_c^t − U_c),
-// with K the beam network's tangent at the reference configuration (the one the
-// calibrator assembles, shared/dem/beam_assembly.hpp). The same operator corrects the
-// velocities. DEs outside `movable` (e.g. the old DEs of an extended region) keep their
-// state and act as known dofs.
+// dofs U_r (free DEs' translations, every rotation) so that the beam forces on them stay
+// those of the transferred state, eq. 45–46:
+//   K_rr U_r = F_r^t − K_rc U_c,   F^t = K U^t   ⇔   K_rr ΔU_r = −K_rc ΔU_c,
+// ΔU_c = U_c − U_c^t the prescribed change, with K the beam network's tangent at the
+// reference configuration (the one the calibrator assembles, shared/dem/beam_assembly.hpp).
+// The same operator corrects the velocities. DEs outside `movable` (e.g. the old DEs of an
+// extended region) keep their state and act as known dofs.
+//
+// With `hold_coupled_rotations` the coupled DEs' rotations are prescribed too (kept as
+// transferred): the targets U_c = u_FE(X*) − θ × d are built with the transferred θ, so a
+// rotation the solve changed afterwards would move X* off the face by Δθ × d (1.5–2 µm on
+// the Kalthoff case, where the targets are a few µm from the transferred state).
+//
+// Movable DEs tied to nothing prescribed (a sphere without beams, a cluster bonded only to
+// itself) have no equilibrium to keep: a relative diagonal shift of 1e-10 on K_rr gives
+// them ΔU = 0 and leaves the others unchanged to that order. (Without it such a sphere made
+// K_rr singular and the whole correction was skipped: 14 of the 116 events of the Kalthoff
+// case.)
 #include "shared/geometry/types.hpp"
 #include "solver/dem/beam_set.hpp"
 
@@ -26,14 +37,15 @@ struct CompatibilityInput {
   const MatX3d* reference = nullptr;               // (N,3)
   const std::vector<Quat>* orientation0 = nullptr; // orientations at bonding (identity)
   const BeamSet* beams = nullptr;
-  std::vector<std::uint8_t> movable; // (N) 1: a DE whose state the correction may change
-  std::vector<Index> coupled;        // movable DEs whose translation is prescribed
-  MatX3d target_displacement;        // (coupled, 3) U_c
-  MatX3d target_velocity;            // (coupled, 3) V_c
+  std::vector<std::uint8_t> movable;   // (N) 1: a DE whose state the correction may change
+  std::vector<Index> coupled;          // movable DEs whose translation is prescribed
+  MatX3d target_displacement;          // (coupled, 3) U_c
+  MatX3d target_velocity;              // (coupled, 3) V_c
+  bool hold_coupled_rotations = false; // the coupled DEs' rotations are prescribed (kept) too
 };
 
 struct CompatibilityResult {
-  bool solved = false;             // false: K_rr singular (a movable cluster tied to nothing)
+  bool solved = false;             // false: the solve failed (non-finite or runaway values)
   double max_change = 0.0;         // largest |ΔU| of a translation (m)
   double max_coupled_change = 0.0; // largest |U_c^t − U_c| (m)
 };

@@ -375,7 +375,32 @@ std::vector<RegionPlan> select_regions(const VolumeMesh& mesh, const FaceAdjacen
     for (Index e = 0; e < ne; ++e)
       if (in_union(e)) united.push_back(e);
     const BoundaryShell shell = extract_boundary_shell(mesh, adjacency, united);
-    if (shell.manifold()) break;
+    if (shell.manifold()) {
+      if (!rule.new_part_manifold) break;
+      std::vector<Index> fresh;
+      for (Index e = 0; e < ne; ++e)
+        if (selected[sz(e)]) fresh.push_back(e);
+      const BoundaryShell part = extract_boundary_shell(mesh, adjacency, fresh);
+      if (part.manifold()) break;
+      // The active elements along a non-manifold edge (two of its nodes) first, so that an
+      // edge contact does not pull in the stars of both its end nodes; the whole star of a
+      // node where that adds nothing (a contact at a single corner).
+      std::fill(node_mark.begin(), node_mark.end(), 0);
+      for (const Index v : part.nonmanifold_nodes) node_mark[sz(v)] = 1;
+      bool grew = false;
+      for (int need = 2; need >= 1 && !grew; --need)
+        for (Index e = 0; e < ne; ++e) {
+          if (selected[sz(e)] || !element_active[sz(e)]) continue;
+          int marked = 0;
+          for (int a = 0; a < npe; ++a) marked += node_mark[sz(conn[e * npe + a])];
+          if (marked >= need) {
+            selected[sz(e)] = 1;
+            grew = true;
+          }
+        }
+      if (!grew) break;
+      continue;
+    }
 
     // Fill the star of every non-manifold node with what is available there.
     std::fill(node_mark.begin(), node_mark.end(), 0);

@@ -77,6 +77,11 @@ struct SelectionRule {
   // Layers of face neighbours (among active FE) added around the marked elements, so that a
   // crack starting in a marked element has DE room to run before it meets the FE interface.
   int grow_layers = 0;
+  // For the `extend` coalescence, where the new elements are packed on their own against the
+  // kept DEs: make the new elements alone packable too (step 3b below), so that an event does
+  // not have to repack the merged region (which loses its crack and interpolates the old DE
+  // fields across the notch and the crack faces).
+  bool new_part_manifold = false;
 };
 
 // One substitution region: the FE elements to replace now, and the existing DE regions it
@@ -101,6 +106,13 @@ struct RegionPlan {
 //      the whole star of the node is the simple rule that always works on a manifold mesh
 //      (the node becomes interior to U or a regular boundary point); it adds at most the
 //      elements around a few nodes;
+//   3b. with rule.new_part_manifold: the new elements alone (the selection) are made packable
+//      too, with active elements only (DE regions cannot join a new part): those holding two
+//      of the non-manifold nodes (along an edge contact), or where there are none the whole
+//      star of each non-manifold node (a corner contact); then 2–3b repeat. Where no active
+//      element is left to add (the node's star is new elements and DE regions only) the plan
+//      is returned as it is: its new elements then touch each other only across kept DEs, and
+//      the caller packs their face-connected pieces one after the other (or repacks);
 //   4. U is split into face-connected components (elements of one DE region count as
 //      connected); since U is manifold, components share no node. One plan per component,
 //      in ascending order of its smallest new element.

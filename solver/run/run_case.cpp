@@ -82,22 +82,21 @@ struct LoopState {
 // distorted FE element.
 std::string worst_places(const Simulation& sim) {
   std::string out;
+  // The row with the largest |v| among those `take` accepts; a non-finite v or x wins.
+  const auto fastest = [](const MatX3d& v, const MatX3d& x, const auto& take) {
+    std::pair<Index, double> best{-1, -1.0};
+    for (Index i = 0; i < v.rows(); ++i) {
+      if (!take(i)) continue;
+      const double s = v.row(i).norm();
+      if (!std::isfinite(s) || !std::isfinite(x.row(i).norm()))
+        return std::pair<Index, double>{i, std::numeric_limits<double>::infinity()};
+      if (s > best.second) best = {i, s};
+    }
+    return best;
+  };
   const FemState& fs = sim.fe_state();
-  Index node = -1;
-  double vmax = -1.0;
-  for (Index i = 0; i < fs.v.rows(); ++i) {
-    if (!fs.node_active[static_cast<std::size_t>(i)]) continue;
-    const double v = fs.v.row(i).norm();
-    if (!std::isfinite(v) || !std::isfinite(fs.u.row(i).norm())) {
-      node = i;
-      vmax = std::numeric_limits<double>::infinity();
-      break;
-    }
-    if (v > vmax) {
-      vmax = v;
-      node = i;
-    }
-  }
+  const auto [node, vmax] = fastest(
+      fs.v, fs.u, [&](Index i) { return fs.node_active[static_cast<std::size_t>(i)] != 0; });
   if (node >= 0)
     out += cat("; fastest FE node ", node, " at (", fs.u.row(node) + sim.fe().mesh.nodes.row(node),
                ") |v| = ", vmax, " m/s");
@@ -106,20 +105,7 @@ std::string worst_places(const Simulation& sim) {
     out += cat("; most distorted element ", we.element, " (det J ratio ", we.jacobian_ratio, ")");
   if (sim.de()) {
     const ParticleState& ps = sim.de()->particles();
-    Index p = -1;
-    double dmax = -1.0;
-    for (Index k = 0; k < ps.size(); ++k) {
-      const double v = ps.velocity.row(k).norm();
-      if (!std::isfinite(v) || !std::isfinite(ps.position.row(k).norm())) {
-        p = k;
-        dmax = std::numeric_limits<double>::infinity();
-        break;
-      }
-      if (v > dmax) {
-        dmax = v;
-        p = k;
-      }
-    }
+    const auto [p, dmax] = fastest(ps.velocity, ps.position, [](Index) { return true; });
     if (p >= 0)
       out += cat("; fastest DE ", p, " at (", ps.position.row(p), ") |v| = ", dmax, " m/s");
   }

@@ -1,11 +1,13 @@
 #include "solver/run/simulation.hpp"
 
 #include "calibrate/reference_block.hpp"
+#include "cooker/bonding.hpp"
 #include "shared/io/calibration_cache.hpp"
 #include "shared/mesh/generators.hpp"
 #include "shared/mesh/gmsh_reader.hpp"
 #include "shared/util/error.hpp"
 #include "shared/util/log.hpp"
+#include "solver/coupling/face_projection.hpp"
 #include "solver/fem/central_difference.hpp"
 #include "solver/fem/deactivation.hpp"
 #include "solver/fem/gauss_fields.hpp"
@@ -17,9 +19,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <numbers>
 #include <set>
+#include <tuple>
 
 namespace fdem {
 
@@ -216,15 +220,24 @@ double fe_mechanical_energy(const FemModel& fe, FemState& fs) {
   return e;
 }
 
-// Junction bonds of the extend mode: pairs (old, new) within the packing's gap rule.
+// Junction bonds of the extend mode. Two packings meet at the junction with two flat wall
+// layers that hardly interlock: bonded with the packings' own gap ε alone, the junction was
+// crossed by 0.5–2e5 beams per m² on the Kalthoff case where a plane inside a packing is
+// crossed by 4–7e5, a weak plane where beams strain and break first. So the junction gets
+// the density of a plane inside (`target` beams, see the call): pairs of spheres facing it
+// from both sides, smallest gap first, at least every pair within `gap_factor` and none
+// beyond max_auto_gap_factor (the cooker's limit for a cohesive link).
 std::vector<std::array<Index, 2>> junction_bonds(const MatX3d& x, const Eigen::VectorXd& r,
                                                  const std::vector<Index>& old_candidates,
                                                  const std::vector<Index>& new_candidates,
-                                                 double gap_factor) {
-  std::vector<std::array<Index, 2>> out;
+                                                 std::size_t target, double gap_factor) {
+  struct Pair {
+    double gap;
+    Index i, j;
+  };
+  std::vector<Pair> pairs;
   const double r_max = r.maxCoeff();
-  const double cell = 2.0 * (1.0 + gap_factor) * r_max;
-  // A hash grid over the new candidates.
+  const double cell = 2.0 * (1.0 + max_auto_gap_factor) * r_max;
   std::map<std::array<long, 3>, std::vector<Index>> grid;
   auto key = [&](const Vec3& p) {
     return std::array<long, 3>{static_cast<long>(std::floor(p.x() / cell)),
@@ -239,13 +252,62 @@ std::vector<std::array<Index, 2>> junction_bonds(const MatX3d& x, const Eigen::V
         for (long c = -1; c <= 1; ++c) {
           const auto it = grid.find({k[0] + a, k[1] + b, k[2] + c});
           if (it == grid.end()) continue;
-          for (const Index j : it->second)
-            if ((x.row(i) - x.row(j)).norm() <= (1.0 + gap_factor) * (r[i] + r[j]))
-              out.push_back({std::min(i, j), std::max(i, j)});
+          for (const Index j : it->second) {
+            const double g = (x.row(i) - x.row(j)).norm() / (r[i] + r[j]) - 1.0;
+            if (g <= max_auto_gap_factor) pairs.push_back({g, std::min(i, j), std::max(i, j)});
+          }
         }
   }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+    return a.gap != b.gap ? a.gap < b.gap : std::tie(a.i, a.j) < std::tie(b.i, b.j);
+  });
+  std::size_t within = 0;
+  while (within < pairs.size() && pairs[within].gap <= gap_factor) ++within;
+  const std::size_t take = std::min(pairs.size(), std::max(target, within));
+  std::vector<std::array<Index, 2>> out;
+  for (std::size_t k = 0; k < take; ++k) out.push_back({pairs[k].i, pairs[k].j});
+  log::info("junction: ", old_candidates.size(), " + ", new_candidates.size(), " facing spheres, ",
+            take, " beams (target ", target, ", ", pairs.size(), " pairs within reach, gap up to ",
+            take > 0 ? pairs[take - 1].gap : 0.0, ")");
   std::sort(out.begin(), out.end());
   return out;
+}
+
+// The parts an extend event packs one after the other: the new elements' face-connected
+// pieces when together they are not packable (they touch each other only along an edge or
+// at a corner, across kept DEs) but each piece is; otherwise the new elements as one part.
+std::vector<std::vector<Index>> extend_pieces(const VolumeMesh& mesh,
+                                              const FaceAdjacency& adjacency,
+                                              const std::vector<Index>& new_elements) {
+  if (extract_boundary_shell(mesh, adjacency, new_elements).manifold()) return {new_elements};
+  std::map<Index, std::size_t> slot;
+  for (std::size_t k = 0; k < new_elements.size(); ++k) slot[new_elements[k]] = k;
+  std::vector<int> piece_of(new_elements.size(), -1);
+  std::vector<std::vector<Index>> pieces;
+  const int fpe = faces_per_element(mesh.type);
+  for (std::size_t k = 0; k < new_elements.size(); ++k) {
+    if (piece_of[k] >= 0) continue;
+    const int id = static_cast<int>(pieces.size());
+    pieces.emplace_back();
+    std::vector<std::size_t> stack{k};
+    piece_of[k] = id;
+    while (!stack.empty()) {
+      const Index e = new_elements[stack.back()];
+      stack.pop_back();
+      pieces.back().push_back(e);
+      for (int f = 0; f < fpe; ++f) {
+        const auto it = slot.find(adjacency.across(e, f));
+        if (it == slot.end() || piece_of[it->second] >= 0) continue;
+        piece_of[it->second] = id;
+        stack.push_back(it->second);
+      }
+    }
+    std::sort(pieces.back().begin(), pieces.back().end());
+  }
+  if (pieces.size() < 2) return {new_elements};
+  for (const auto& p : pieces)
+    if (!extract_boundary_shell(mesh, adjacency, p).manifold()) return {new_elements};
+  return pieces;
 }
 
 } // namespace
@@ -648,19 +710,57 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   }
   Index junction = 0;
   if (!repack && !merged.empty()) {
-    // Extend: bond old and new DEs across the junction by the packing's own rule.
-    Box3 reach;
-    for (Index p = 0; p < n_new; ++p) reach.extend(pk.position.row(p).transpose());
-    const double margin = 3.0 * all.radius.maxCoeff();
+    // Extend: bond old and new DEs across the junction (junction_bonds above). The spheres
+    // facing it are the wall spheres of either side within 2 radii of a face the new
+    // elements share with the region they extend.
+    std::set<Index> fresh(new_elements.begin(), new_elements.end());
+    std::vector<std::array<Point3, 4>> faces;
+    const int npf = nodes_per_face(fe_.mesh.type);
+    for (const SubsetFace& f : subset_boundary_faces(fe_.mesh, adjacency_, new_elements)) {
+      if (f.outside_element < 0 || fresh.count(f.outside_element) ||
+          element_region_[static_cast<std::size_t>(f.outside_element)] != region_id)
+        continue;
+      const std::array<Index, 4> nodes = element_face(fe_.mesh, f.element, f.local_face);
+      std::array<Point3, 4> c;
+      for (int a = 0; a < npf; ++a)
+        c[static_cast<std::size_t>(a)] =
+            fe_.mesh.nodes.row(nodes[static_cast<std::size_t>(a)]).transpose();
+      faces.push_back(c);
+    }
+    const auto facing = [&](Index k) {
+      const Point3 p = all.reference.row(k).transpose();
+      for (const auto& c : faces) {
+        const FaceProjection pr =
+            npf == 4 ? project_onto_q4(c, p) : project_onto_t3({c[0], c[1], c[2]}, p);
+        if (pr.distance <= 2.0 * all.radius[k]) return true;
+      }
+      return false;
+    };
+    // A plane is crossed by n_b l̄ / 2 isotropic beams of mean length l̄ per unit area, n_b
+    // per unit volume: those of the merged region (its junction beams aside) over its
+    // elements' volume, times the junction's area.
+    double volume = 0.0, area = 0.0, length = 0.0;
+    for (Index e = 0; e < fe_.num_elements(); ++e)
+      if (element_region_[static_cast<std::size_t>(e)] == region_id)
+        volume += element_volume(fe_.mesh, e);
+    for (const auto& c : faces)
+      area += npf == 4 ? 0.5 * (c[2] - c[0]).cross(c[3] - c[1]).norm()
+                       : 0.5 * (c[1] - c[0]).cross(c[2] - c[0]).norm();
+    for (const auto& pr : pairs)
+      if (all.region[static_cast<std::size_t>(pr[0])] == region_id &&
+          all.region[static_cast<std::size_t>(pr[1])] == region_id)
+        length += (all.reference.row(pr[0]) - all.reference.row(pr[1])).norm();
+    const std::size_t target =
+        volume > 0 ? static_cast<std::size_t>(std::lround(0.5 * length / volume * area)) : 0;
     std::vector<Index> old_c, new_c;
     for (Index k = 0; k < n_keep; ++k)
       if (all.on_boundary[static_cast<std::size_t>(k)] &&
-          (all.reference.row(k).transpose().array() >= reach.lo.array() - margin).all() &&
-          (all.reference.row(k).transpose().array() <= reach.hi.array() + margin).all())
+          all.region[static_cast<std::size_t>(k)] == region_id && facing(k))
         old_c.push_back(k);
     for (Index p = 0; p < n_new; ++p)
-      if (pk.on_boundary[static_cast<std::size_t>(p)]) new_c.push_back(n_keep + p);
-    for (const auto& pr : junction_bonds(all.reference, all.radius, old_c, new_c,
+      if (pk.on_boundary[static_cast<std::size_t>(p)] && facing(n_keep + p))
+        new_c.push_back(n_keep + p);
+    for (const auto& pr : junction_bonds(all.reference, all.radius, old_c, new_c, target,
                                          region.report.quality.gap_factor)) {
       pairs.push_back(pr);
       broken.push_back(0);
@@ -707,17 +807,20 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
 void Simulation::correct_new_des(const DeArrays& a, Index first_new) {
   const Index n = a.radius.size();
   const std::vector<Quat> identity(static_cast<std::size_t>(n), Quat::Identity());
+  MatX3d u = a.position - a.reference, theta(n, 3);
+  for (Index p = 0; p < n; ++p)
+    theta.row(p) =
+        rotation_vector_from_quat(a.orientation[static_cast<std::size_t>(p)]).transpose();
+  MatX3d v = a.velocity, w = a.angular_velocity;
   CompatibilityInput in;
   in.reference = &a.reference;
   in.orientation0 = &identity;
   in.beams = &de_->beams();
   in.movable.assign(static_cast<std::size_t>(n), 0);
   for (Index p = first_new; p < n; ++p) in.movable[static_cast<std::size_t>(p)] = 1;
-  MatX3d u = a.position - a.reference, theta(n, 3);
-  for (Index p = 0; p < n; ++p)
-    theta.row(p) =
-        rotation_vector_from_quat(a.orientation[static_cast<std::size_t>(p)]).transpose();
-  MatX3d v = a.velocity, w = a.angular_velocity;
+  // The coupled DEs keep the transferred rotation, so that their targets (built with it)
+  // put X* exactly on the FE face.
+  in.hold_coupled_rotations = true;
   std::vector<std::pair<Vec3, Vec3>> targets;
   for (const CouplingPoint& cp : coupling_.interface().points) {
     if (!in.movable[static_cast<std::size_t>(cp.particle)]) continue;
@@ -740,7 +843,7 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new) {
   }
   const CompatibilityResult r = correct_compatibility(in, u, theta, v, w);
   if (!r.solved) {
-    log::warn("compatibility correction skipped: part of the new DEs is tied to no coupled DE");
+    log::warn("compatibility correction skipped: the solve gave no finite bounded correction");
     return;
   }
   std::vector<Quat> q(static_cast<std::size_t>(n));
@@ -753,14 +856,35 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new) {
 }
 
 EventRecord Simulation::substitute_now(std::span<const Index> elements, double dt) {
+  const bool extend = c_.remesh.coalescence != "repack";
   SelectionRule rule;
   rule.grow_layers = static_cast<int>(c_.remesh.grow_layers);
+  rule.new_part_manifold = extend;
   const std::vector<RegionPlan> plans =
       select_regions(fe_.mesh, adjacency_, elements, fs_.element_active, element_region_, rule);
   if (plans.size() != 1)
     throw_input("substitute_now: the ", elements.size(), " elements form ", plans.size(),
                 " regions (allowed: one)");
-  return substitute(plans.front().new_elements, plans.front().merged_regions, dt, false);
+  const RegionPlan& plan = plans.front();
+  const std::vector<std::vector<Index>> pieces =
+      extend && !plan.merged_regions.empty()
+          ? extend_pieces(fe_.mesh, adjacency_, plan.new_elements)
+          : std::vector<std::vector<Index>>{plan.new_elements};
+  // The pieces as one record: counts and timings add up, the energy jump is the worst.
+  EventRecord all = substitute(pieces.front(), plan.merged_regions, dt, false);
+  for (std::size_t k = 1; k < pieces.size(); ++k) {
+    const Index region = element_region_[static_cast<std::size_t>(pieces.front().front())];
+    const EventRecord r = substitute(pieces[k], {region}, dt, false);
+    all.elements_removed += r.elements_removed;
+    all.des_added += r.des_added;
+    all.beams_added += r.beams_added;
+    all.seconds_packing += r.seconds_packing;
+    all.seconds_transfer += r.seconds_transfer;
+    all.seconds_correction += r.seconds_correction;
+    all.seconds_factorisation += r.seconds_factorisation;
+    if (std::abs(r.energy_jump) > std::abs(all.energy_jump)) all.energy_jump = r.energy_jump;
+  }
+  return all;
 }
 
 std::vector<EventRecord> Simulation::remesh_if_needed(double dt) {
@@ -772,15 +896,33 @@ std::vector<EventRecord> Simulation::remesh_if_needed(double dt) {
     // A region thinner than the particles cannot be packed: grow it by one layer at a time
     // (elements smaller than the DEs, at a notch for instance).
     constexpr int kMaxExtraLayers = 4;
+    const bool extend = c_.remesh.coalescence != "repack";
     for (int extra = 0;; ++extra) {
       SelectionRule rule;
       rule.grow_layers = static_cast<int>(c_.remesh.grow_layers) + extra;
+      rule.new_part_manifold = extend;
       const std::vector<RegionPlan> plans =
           select_regions(fe_.mesh, adjacency_, seeds, fs_.element_active, element_region_, rule);
       if (plans.empty()) return out;
+      const RegionPlan& plan = plans.front();
+      const std::vector<std::vector<Index>> pieces =
+          extend && !plan.merged_regions.empty()
+              ? extend_pieces(fe_.mesh, adjacency_, plan.new_elements)
+              : std::vector<std::vector<Index>>{plan.new_elements};
       try {
-        out.push_back(
-            substitute(plans.front().new_elements, plans.front().merged_regions, dt, false));
+        out.push_back(substitute(pieces.front(), plan.merged_regions, dt, false));
+        // The other pieces extend the region just made; one that cannot be packed waits for
+        // the next round (the state has changed, so this plan cannot be grown and retried).
+        for (std::size_t k = 1; k < pieces.size(); ++k) {
+          const Index region = element_region_[static_cast<std::size_t>(pieces.front().front())];
+          try {
+            out.push_back(substitute(pieces[k], {region}, dt, false));
+          } catch (const RegionNotPackable& e) {
+            log::info("piece of ", pieces[k].size(), " elements not packable (", e.what(),
+                      "); left to the next round");
+            break;
+          }
+        }
         break;
       } catch (const RegionNotPackable& e) {
         if (extra == kMaxExtraLayers)

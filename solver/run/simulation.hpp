@@ -6,8 +6,9 @@
 //
 // An event (sec. 3, 5), given the new elements and the regions they merge with:
 //   extend  pack the new elements (cooker, reference configuration); old DEs keep their
-//           state and broken beams; new pairs across the junction are bonded by the
-//           packing's gap rule; new DE fields come from the FE (field_transfer.hpp);
+//           state and broken beams; pairs facing the junction are bonded, smallest gap
+//           first, up to the beam density of a plane inside the packings
+//           (junction_bonds); new DE fields come from the FE (field_transfer.hpp);
 //   repack  pack the merged region anew; DEs inside old regions take the old DE fields
 //           through a Delaunay tetrahedralisation of the old centres (de_interpolation),
 //           the others the FE fields; the old crack is lost (the paper's way).

@@ -3,6 +3,8 @@
 // estimate, for a request that would not fit), and no output file left behind.
 // Run with FDEM_LOG_LEVEL=error so that the error line is all stderr holds.
 
+#include "scratch_files.hpp"
+
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -37,25 +39,9 @@ namespace {
 const fs::path kFuzz = FDEM_FUZZ_DIR;
 const fs::path kData = FDEM_DATA_DIR;
 
-// One directory per test: CTest runs the tests of this file in parallel.
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::path(FDEM_TEST_TMP) / "test_malformed_cli" /
-                       ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::create_directories(dir);
-  return dir / name;
-}
-
-std::string read_bytes(const fs::path& file) {
-  std::ifstream is(file, std::ios::binary);
-  return {std::istreambuf_iterator<char>(is), std::istreambuf_iterator<char>()};
-}
-
-fs::path write_bytes(const std::string& name, const std::string& bytes) {
-  const fs::path file = scratch(name);
-  std::ofstream os(file, std::ios::binary | std::ios::trunc);
-  os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  return file;
-}
+using fdem::test::read_bytes;
+using fdem::test::scratch;
+using fdem::test::write_bytes;
 
 std::string garbage(std::size_t n, unsigned seed) {
   std::mt19937 rng(seed);

@@ -17,6 +17,8 @@
 #include "shared/util/error.hpp"
 #include "solver/run/case_file.hpp"
 
+#include "scratch_files.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -49,25 +51,9 @@ namespace fs = std::filesystem;
 
 const fs::path kFuzz = FDEM_FUZZ_DIR;
 
-// One directory per test: CTest runs the tests of this file in parallel.
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::path(FDEM_TEST_TMP) / "test_malformed_inputs" /
-                       ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::create_directories(dir);
-  return dir / name;
-}
-
-std::string read_bytes(const fs::path& file) {
-  std::ifstream is(file, std::ios::binary);
-  return {std::istreambuf_iterator<char>(is), std::istreambuf_iterator<char>()};
-}
-
-fs::path write_bytes(const std::string& name, const std::string& bytes) {
-  const fs::path file = scratch(name);
-  std::ofstream os(file, std::ios::binary | std::ios::trunc);
-  os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  return file;
-}
+using fdem::test::read_bytes;
+using fdem::test::scratch;
+using fdem::test::write_bytes;
 
 // A regression named *hdf5_bug* trips a memory bug inside HDF5 1.10.8 that our
 // code cannot prevent: a malloc of more than the machine has (a normal build

@@ -126,6 +126,73 @@ TEST(RemeshEvent, BothCoalescenceModesMergeNeighbouringRegions) {
   }
 }
 
+// Beams of the DE model whose ends (reference positions) lie on either side of z = z0.
+Index beams_crossing(const DemModel& de, double z0) {
+  const MatX3d& x = de.particles().reference;
+  Index n = 0;
+  for (Index b = 0; b < de.num_beams(); ++b)
+    n += (x(de.beams().pairs(b, 0), 2) - z0) * (x(de.beams().pairs(b, 1), 2) - z0) < 0 ? 1 : 0;
+  return n;
+}
+
+// The junction of an extend event is crossed by nearly as many beams as a plane inside
+// either packing. The two wall layers that meet there do not interlock: bonded with the
+// packings' own gap alone the junction had 19 beams here against 109 and 117 inside (a weak
+// plane); bonded to the inside density it is limited by the pairs the wall layers offer
+// within the cooker's reach (gap ≤ 0.4 (r_i + r_j)), about three quarters of it.
+TEST(RemeshEvent, ExtendJunctionIsCrossedLikeThePackingsInside) {
+  Simulation sim(block_case("extend"), fs::path(FDEM_DATA_DIR));
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
+  sim.start(sim.stable_step());
+  const EventRecord ev = sim.substitute_now(elements_in(sim, 0.04, 0.08), sim.stable_step());
+  ASSERT_GT(ev.des_added, 100);
+  const Index junction = beams_crossing(*sim.de(), 0.04);
+  // Planes inside each packing, a few radii from the junction and from the ends.
+  const Index inside_old = beams_crossing(*sim.de(), 0.025);
+  const Index inside_new = beams_crossing(*sim.de(), 0.055);
+  std::printf("beams crossing z = 0.025: %lld, the junction z = 0.04: %lld, z = 0.055: %lld\n",
+              static_cast<long long>(inside_old), static_cast<long long>(junction),
+              static_cast<long long>(inside_new));
+  EXPECT_GT(static_cast<double>(junction),
+            0.7 * static_cast<double>(std::min(inside_old, inside_new)));
+}
+
+// Two new elements that touch each other only along an edge, where an element of the
+// existing region fills one of the other two places around the edge: the merged region is
+// packable, the new elements alone are not. The event extends the region with the fourth
+// element around the edge (kept DEs in place, their beams kept) instead of repacking the
+// merged region, which lost its crack and interpolated the old fields across it.
+TEST(RemeshEvent, ExtendWithNewElementsTouchingAlongAnEdgeKeepsTheRegion) {
+  Simulation sim(block_case("extend"), fs::path(FDEM_DATA_DIR));
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  // Cell (i, j) of the layer 0.04 < z < 0.05.
+  const auto cell = [&](int i, int j) {
+    for (const Index e : elements_in(sim, 0.04, 0.05)) {
+      const Vec3 c = element_centroid(sim.fe().mesh, e);
+      if (std::floor(c.x() / 0.01) == i && std::floor(c.y() / 0.01) == j) return e;
+    }
+    return Index{-1};
+  };
+  std::vector<Index> first = elements_in(sim, 0.0, 0.04);
+  first.push_back(cell(1, 0));
+  sim.substitute_now(first, dt);
+  const Index n_first = sim.de()->num_particles();
+  const MatX2i first_pairs = sim.de()->beams().pairs;
+  const MatX3d first_reference = sim.de()->particles().reference;
+  const std::vector<Index> diagonal{cell(0, 0), cell(1, 1)};
+  const Index fourth = cell(0, 1);
+  sim.start(sim.stable_step());
+  const EventRecord ev = sim.substitute_now(diagonal, sim.stable_step());
+  EXPECT_EQ(ev.elements_removed, 3); // the two and cell (0, 1)
+  EXPECT_FALSE(sim.fe_state().element_active[static_cast<std::size_t>(fourth)]);
+  EXPECT_EQ(sim.de()->num_particles(), n_first + ev.des_added);
+  EXPECT_EQ(sim.de()->particles().reference.topRows(n_first), first_reference);
+  EXPECT_EQ(sim.de()->beams().pairs.topRows(first_pairs.rows()), first_pairs);
+}
+
 // The reduced notched plate: the first substitution comes before any beam breaks, more
 // follow and coalesce, and the crack runs across the ligament, perpendicular to the load.
 TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {

@@ -1,0 +1,159 @@
+// The compatibility correction (sec. 5.3, eq. 45–46): the beam forces on the free movable
+// DEs stay those of the transferred state while the coupled DEs go to their targets (with
+// their rotations held, so that the targets built with them stay exact), and a movable
+// sphere tied to nothing neither stops the correction nor moves.
+#include "shared/dem/beam_assembly.hpp"
+#include "solver/dem/beam_set.hpp"
+#include "solver/remesh/compatibility_correction.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+using namespace fdem;
+
+namespace {
+
+// A cubic lattice of spheres of radius r touching their six neighbours, bonded to them
+// (nx × ny × nz, x fastest), and `loose` more spheres without any beam beyond its end.
+struct Lattice {
+  MatX3d x;
+  Eigen::VectorXd radius;
+  BeamSet beams;
+  std::vector<Quat> identity;
+};
+
+Lattice lattice(int nx, int ny, int nz, double r, int loose = 0) {
+  Lattice l;
+  const int n = nx * ny * nz + loose;
+  l.x.resize(n, 3);
+  l.radius = Eigen::VectorXd::Constant(n, r);
+  l.identity.assign(static_cast<std::size_t>(n), Quat::Identity());
+  const auto id = [&](int i, int j, int k) { return i + nx * (j + ny * k); };
+  std::vector<std::array<Index, 2>> pairs;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        l.x.row(id(i, j, k)) << 2 * r * i, 2 * r * j, 2 * r * k;
+        if (i + 1 < nx) pairs.push_back({id(i, j, k), id(i + 1, j, k)});
+        if (j + 1 < ny) pairs.push_back({id(i, j, k), id(i, j + 1, k)});
+        if (k + 1 < nz) pairs.push_back({id(i, j, k), id(i, j, k + 1)});
+      }
+  for (int q = 0; q < loose; ++q) l.x.row(nx * ny * nz + q) << 2 * r * (nx + 2 + 3 * q), 0, 0;
+  MatX2i p(static_cast<Index>(pairs.size()), 2);
+  for (std::size_t b = 0; b < pairs.size(); ++b)
+    p.row(static_cast<Index>(b)) << pairs[b][0], pairs[b][1];
+  l.beams = make_beams(l.x, l.identity, l.radius, p, BeamMaterial{2e12, 0.3, 0.5});
+  return l;
+}
+
+// Transferred state: a uniform strain with some noise in the rotations; the spheres with
+// x < 5 r are kept (not movable), those with x = 10 r coupled with targets a little off it.
+struct Transferred {
+  CompatibilityInput in;
+  MatX3d u, theta, v, w;
+  Eigen::VectorXd ut; // (6N) the transferred state
+};
+
+Transferred setup(const Lattice& l, double r) {
+  Transferred s;
+  const Index n = l.x.rows();
+  std::mt19937 rng(7), rng_targets(11);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  Mat3 e;
+  e << 1e-3, 4e-4, -2e-4, 4e-4, -5e-4, 3e-4, -2e-4, 3e-4, 8e-4;
+  s.ut.resize(6 * n);
+  s.u.resize(n, 3);
+  s.theta.resize(n, 3);
+  s.v = MatX3d::Zero(n, 3);
+  s.w = MatX3d::Zero(n, 3);
+  for (Index p = 0; p < n; ++p) {
+    s.ut.segment<3>(6 * p) = e * l.x.row(p).transpose();
+    for (int a = 3; a < 6; ++a) s.ut[6 * p + a] = 1e-4 * jitter(rng);
+    s.u.row(p) = s.ut.segment<3>(6 * p).transpose();
+    s.theta.row(p) = s.ut.segment<3>(6 * p + 3).transpose();
+  }
+  s.in.reference = &l.x;
+  s.in.orientation0 = &l.identity;
+  s.in.beams = &l.beams;
+  s.in.movable.assign(static_cast<std::size_t>(n), 0);
+  std::vector<Vec3> targets;
+  for (Index p = 0; p < n; ++p) {
+    if (l.x(p, 0) < 5 * r) continue;
+    s.in.movable[static_cast<std::size_t>(p)] = 1;
+    if (std::abs(l.x(p, 0) - 10 * r) < 1e-9 * r) {
+      s.in.coupled.push_back(p);
+      targets.push_back(s.ut.segment<3>(6 * p) + Vec3(1e-6 * jitter(rng_targets),
+                                                      1e-6 * jitter(rng_targets),
+                                                      1e-6 * jitter(rng_targets)));
+    }
+  }
+  s.in.target_displacement.resize(static_cast<Index>(targets.size()), 3);
+  s.in.target_velocity = MatX3d::Zero(static_cast<Index>(targets.size()), 3);
+  for (std::size_t k = 0; k < targets.size(); ++k)
+    s.in.target_displacement.row(static_cast<Index>(k)) = targets[k].transpose();
+  s.in.hold_coupled_rotations = true;
+  return s;
+}
+
+Eigen::VectorXd stacked(const MatX3d& u, const MatX3d& theta) {
+  Eigen::VectorXd x(6 * u.rows());
+  for (Index p = 0; p < u.rows(); ++p) {
+    x.segment<3>(6 * p) = u.row(p).transpose();
+    x.segment<3>(6 * p + 3) = theta.row(p).transpose();
+  }
+  return x;
+}
+
+} // namespace
+
+TEST(CompatibilityCorrection, CoupledDesReachTheirTargetsAndTheOthersKeepTheirForces) {
+  const double r = 1e-3;
+  const Lattice l = lattice(6, 4, 4, r);
+  Transferred s = setup(l, r);
+  const MatX3d theta0 = s.theta;
+  const CompatibilityResult res = correct_compatibility(s.in, s.u, s.theta, s.v, s.w);
+  ASSERT_TRUE(res.solved);
+  const Eigen::SparseMatrix<double> k =
+      assemble_beam_tangent(l.x, l.identity, l.beams.pairs, l.beams.stiffness, l.beams.ends);
+  const Eigen::VectorXd ft = k * s.ut, fa = k * stacked(s.u, s.theta);
+  // Scale: the forces the targets' offsets alone would put on the free movable DEs.
+  Eigen::VectorXd offset = Eigen::VectorXd::Zero(6 * l.x.rows());
+  for (std::size_t c = 0; c < s.in.coupled.size(); ++c)
+    offset.segment<3>(6 * s.in.coupled[c]) =
+        s.in.target_displacement.row(static_cast<Index>(c)).transpose() -
+        s.ut.segment<3>(6 * s.in.coupled[c]);
+  const Eigen::VectorXd fo = k * offset;
+  double worst = 0, scale = 0;
+  for (Index p = 0; p < l.x.rows(); ++p) {
+    if (!s.in.movable[static_cast<std::size_t>(p)] || l.x(p, 0) > 9 * r) continue;
+    for (int a = 0; a < 6; ++a) {
+      worst = std::max(worst, std::abs(fa[6 * p + a] - ft[6 * p + a]));
+      scale = std::max(scale, std::abs(fo[6 * p + a]));
+    }
+  }
+  std::printf("force change on the free movable DEs: %.3g N (the offsets alone: %.3g N)\n", worst,
+              scale);
+  EXPECT_LT(worst, 1e-6 * scale);
+  for (std::size_t c = 0; c < s.in.coupled.size(); ++c) {
+    const Index p = s.in.coupled[c];
+    EXPECT_EQ(s.u.row(p), s.in.target_displacement.row(static_cast<Index>(c)));
+    EXPECT_EQ(s.theta.row(p), theta0.row(p)); // held: the targets' lever arms stay exact
+  }
+}
+
+TEST(CompatibilityCorrection, SphereWithoutBeamsNeitherStopsTheCorrectionNorMoves) {
+  const double r = 1e-3;
+  const Lattice plain = lattice(6, 4, 4, r), with_loose = lattice(6, 4, 4, r, 2);
+  Transferred a = setup(plain, r), b = setup(with_loose, r);
+  ASSERT_EQ(a.in.coupled, b.in.coupled);
+  ASSERT_TRUE(correct_compatibility(a.in, a.u, a.theta, a.v, a.w).solved);
+  const MatX3d loose_before = b.u.bottomRows(2);
+  ASSERT_TRUE(correct_compatibility(b.in, b.u, b.theta, b.v, b.w).solved);
+  const Index n = plain.x.rows();
+  EXPECT_LT((b.u.topRows(n) - a.u).cwiseAbs().maxCoeff(), 1e-9 * a.u.cwiseAbs().maxCoeff());
+  EXPECT_LT((b.theta.topRows(n) - a.theta).cwiseAbs().maxCoeff(),
+            1e-9 * a.theta.cwiseAbs().maxCoeff());
+  EXPECT_EQ(b.u.bottomRows(2), loose_before);
+}
