@@ -10,7 +10,6 @@
 #include "shared/util/version.hpp"
 
 #include <omp.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -32,16 +31,8 @@ double since(Clock::time_point t0) {
 // Lengths of the method, in mean radii.
 constexpr double skin_factor = 0.5;     // Verlet skin
 constexpr double max_step_factor = 0.1; // largest move per sweep
-// Bytes per sphere over the whole run (state, Verlet lists, bond candidates),
-// measured with /usr/bin/time at 10^6 spheres and rounded up.
-constexpr double bytes_per_sphere = 600.0;
 constexpr Index max_cells = 200'000'000;
 constexpr int seeding_attempts = 200;
-
-double physical_memory() {
-  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && page > 0 ? double(pages) * double(page) : 0.0;
-}
 
 void report(const CookConfig& c, std::string_view phase, double fraction) {
   if (c.progress) c.progress(phase, std::clamp(fraction, 0.0, 1.0));
@@ -117,11 +108,6 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
     throw_input("the request needs about ", std::llround(estimate), " spheres (shell volume ",
                 geometry.volume(), " m^3, mean radius ", r_mean, " m); the limit is ",
                 config.max_particles, " (raise max_particles or the radius)");
-  const double memory = physical_memory();
-  if (memory > 0 && estimate * bytes_per_sphere > 0.8 * memory)
-    throw_input("the request needs about ", std::llround(estimate), " spheres, about ",
-                std::llround(estimate * bytes_per_sphere / 1e9), " GB; this machine has ",
-                std::llround(memory / 1e9), " GB");
   const double skin = skin_factor * r_mean;
   const double h = 2.0 * r_max + skin;
   {

@@ -1,12 +1,25 @@
 #pragma once
-// Scratch files of the malformed-input tests: one directory per test (CTest runs the
-// tests of a file in parallel), named after its suite and test.
+// What the malformed-input tests share: whether ASan is on (some HDF5 bugs are skipped
+// under it), and scratch files, one directory per test (CTest runs the tests of a file
+// in parallel), named after its suite and test.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
+
+// GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
+#if defined(__SANITIZE_ADDRESS__)
+#define FDEM_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define FDEM_UNDER_ASAN 1
+#endif
+#endif
+#ifndef FDEM_UNDER_ASAN
+#define FDEM_UNDER_ASAN 0
+#endif
 
 namespace fdem::test {
 

@@ -32,18 +32,6 @@
 #include <string>
 #include <vector>
 
-// GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
-#if defined(__SANITIZE_ADDRESS__)
-#define FDEM_UNDER_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define FDEM_UNDER_ASAN 1
-#endif
-#endif
-#ifndef FDEM_UNDER_ASAN
-#define FDEM_UNDER_ASAN 0
-#endif
-
 namespace fdem {
 namespace {
 
