@@ -22,7 +22,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kTmp = fs::path(FDEM_TEST_TMP) / "checkpoint";
+const fs::path kRoot = fs::path(FDEM_TEST_TMP) / "checkpoint";
+
+// CTest runs each test in its own process, several at once: every test works in a
+// directory of its own so that none removes or overwrites another's files.
+fs::path test_dir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = kRoot / (std::string(info->test_suite_name()) + "." + info->name());
+  return dir;
+}
 const fs::path kCases = fs::path(FDEM_DATA_DIR) / "cases";
 
 struct Outcome {
@@ -32,7 +40,7 @@ struct Outcome {
 };
 
 Outcome solver(const std::string& args, const std::string& env = "") {
-  const fs::path log = kTmp / "log.txt";
+  const fs::path log = test_dir() / "log.txt";
   const std::string cmd =
       env + " " + std::string(FDEM_SOLVER_BIN) + " " + args + " > " + log.string() + " 2>&1";
   const int s = std::system(cmd.c_str());
@@ -124,19 +132,21 @@ void expect_same_run(const fs::path& a, const fs::path& b) {
 
 class Restart : public ::testing::Test {
 protected:
-  static void SetUpTestSuite() {
-    fs::remove_all(kTmp);
-    fs::create_directories(kTmp);
-    reference_ = solver("run " + plate_args(kTmp / "reference", 1));
+  void SetUp() override {
+    tmp_ = test_dir();
+    fs::remove_all(tmp_);
+    fs::create_directories(tmp_);
+    reference_ = solver("run " + plate_args(tmp_ / "reference", 1));
   }
-  static Outcome reference_;
+  fs::path tmp_;
+  Outcome reference_;
 };
-Outcome Restart::reference_;
 
 } // namespace
 
 TEST(StateArchive, RoundTripsThroughHdf5Bitwise) {
-  fs::create_directories(kTmp);
+  const fs::path tmp = test_dir();
+  fs::create_directories(tmp);
   StateArchive a;
   a.put_scalar("x/time", 0.1 + 0.2);
   a.put_index("x/steps", -7);
@@ -147,7 +157,7 @@ TEST(StateArchive, RoundTripsThroughHdf5Bitwise) {
   const std::vector<std::uint8_t> flags{0, 1, 255};
   a.put("z/flags", std::span<const std::uint8_t>(flags));
   a.put_text("z/names", "hold\npull\n");
-  const fs::path file = kTmp / "archive.h5";
+  const fs::path file = tmp / "archive.h5";
   {
     h5::File f = h5::File::create(file);
     write_archive(f, "/state", a);
@@ -166,7 +176,7 @@ TEST_F(Restart, KilledDuringAWriteResumesBitwiseAcrossEvents) {
   ASSERT_EQ(reference_.exit_code, 0) << reference_.output;
   ASSERT_NE(reference_.output.find("substitution at"), std::string::npos)
       << "the reduced case no longer substitutes: the test would not cross an event";
-  const fs::path out = kTmp / "killed";
+  const fs::path out = tmp_ / "killed";
   // Killed while writing its second checkpoint (t = 2 ms, before the first event).
   const Outcome killed = solver("run " + plate_args(out, 1), "FDEM_TEST_KILL_IN_CHECKPOINT=2");
   ASSERT_EQ(killed.signal, 9) << killed.output;
@@ -182,8 +192,8 @@ TEST_F(Restart, KilledDuringAWriteResumesBitwiseAcrossEvents) {
   const Outcome resumed = solver("resume " + out.string());
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("substitution at"), std::string::npos);
-  expect_same_run(kTmp / "reference", out);
-  const auto ra = results_data(kTmp / "reference" / "results.h5");
+  expect_same_run(tmp_ / "reference", out);
+  const auto ra = results_data(tmp_ / "reference" / "results.h5");
   const auto rb = results_data(out / "results.h5");
   EXPECT_GT(ra.size(), 20u);
   EXPECT_TRUE(ra == rb) << "results.h5 differ";
@@ -191,20 +201,20 @@ TEST_F(Restart, KilledDuringAWriteResumesBitwiseAcrossEvents) {
 
 TEST_F(Restart, TwoThreadsGiveTheBitsOfOne) {
   ASSERT_EQ(reference_.exit_code, 0) << reference_.output;
-  const fs::path out = kTmp / "two_threads";
+  const fs::path out = tmp_ / "two_threads";
   const Outcome two = solver("run " + plate_args(out, 2));
   ASSERT_EQ(two.exit_code, 0) << two.output;
-  expect_same_run(kTmp / "reference", out);
-  EXPECT_TRUE(results_data(kTmp / "reference" / "results.h5") == results_data(out / "results.h5"));
+  expect_same_run(tmp_ / "reference", out);
+  EXPECT_TRUE(results_data(tmp_ / "reference" / "results.h5") == results_data(out / "results.h5"));
 }
 
 TEST_F(Restart, DamagedCheckpointIsRefusedWithExit2) {
   ASSERT_EQ(reference_.exit_code, 0) << reference_.output;
-  const fs::path out = kTmp / "damaged";
+  const fs::path out = tmp_ / "damaged";
   fs::create_directories(out);
-  const auto size = fs::file_size(checkpoint_path(kTmp / "reference"));
+  const auto size = fs::file_size(checkpoint_path(tmp_ / "reference"));
   {
-    std::ifstream in(checkpoint_path(kTmp / "reference"), std::ios::binary);
+    std::ifstream in(checkpoint_path(tmp_ / "reference"), std::ios::binary);
     std::string bytes(size / 2, '\0');
     in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     std::ofstream(checkpoint_path(out), std::ios::binary) << bytes;
@@ -212,18 +222,19 @@ TEST_F(Restart, DamagedCheckpointIsRefusedWithExit2) {
   const Outcome o = solver("resume " + out.string());
   EXPECT_EQ(o.exit_code, 2) << o.output;
   EXPECT_NE(o.output.find("checkpoint.h5"), std::string::npos) << o.output;
-  const Outcome none = solver("resume " + (kTmp / "nowhere").string());
+  const Outcome none = solver("resume " + (tmp_ / "nowhere").string());
   EXPECT_EQ(none.exit_code, 2) << none.output;
   EXPECT_NE(none.output.find("no checkpoint"), std::string::npos) << none.output;
 }
 
 TEST(Divergence, CollapsingMeshStopsWithTheWorstElementAndALastGoodState) {
-  fs::create_directories(kTmp);
-  const fs::path out = kTmp / "collapse";
+  const fs::path tmp = test_dir();
+  fs::create_directories(tmp);
+  const fs::path out = tmp / "collapse";
   fs::remove_all(out);
   // A bar whose end is driven into it at 2 km/s: the end elements fold within a few
   // dozen steps (far beyond what a linear model means).
-  const fs::path case_file = kTmp / "collapse.yaml";
+  const fs::path case_file = tmp / "collapse.yaml";
   std::ofstream(case_file) << R"(title: collapse
 mesh: {source: box, lo: [0, 0, 0], hi: [0.01, 0.01, 0.1], cells: [2, 2, 20]}
 material: {young: 200e9, poisson: 0.3, density: 8000}
