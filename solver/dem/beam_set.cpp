@@ -64,4 +64,16 @@ BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
   return set;
 }
 
+void rebond_beam(BeamSet& set, Index b, const Vec3& x_i, const Quat& q_i, double r_i,
+                 const Vec3& x_j, const Quat& q_j, double r_j, const BeamMaterial& material) {
+  if (b < 0 || b >= set.size())
+    throw_input("rebond: beam ", b, " out of range [0, ", set.size(), ")");
+  const double length = (x_j - x_i).norm();
+  if (!(length > 0.0)) throw_input("rebond: beam ", b, ": the two relaxed centres coincide");
+  set.section[b] = make_beam_section(material, r_i, r_j, length);
+  set.stiffness[b] = beam_stiffness(set.section[b]);
+  set.ends[b] = bond_beam(x_i, q_i, x_j, q_j);
+  set.contact_distance[b] = std::min(r_i + r_j, length);
+}
+
 } // namespace fdem

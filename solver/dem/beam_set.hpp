@@ -37,4 +37,10 @@ BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
                    const Eigen::VectorXd& radius, const MatX2i& pairs,
                    const BeamMaterial& material);
 
+// Bonds beam b of `set` anew with its two ends in the given relaxed configuration (section,
+// stiffness, triads and touch distance; the pair and the broken flag stay). InputError for
+// b out of range or coincident ends.
+void rebond_beam(BeamSet& set, Index b, const Vec3& x_i, const Quat& q_i, double r_i,
+                 const Vec3& x_j, const Quat& q_j, double r_j, const BeamMaterial& material);
+
 } // namespace fdem

@@ -262,6 +262,19 @@ void DemModel::set_configuration(const MatX3d& position, const std::vector<Quat>
   initialized_ = false; // forces and the energy baseline follow the new configuration
 }
 
+void DemModel::rebond_beam(Index b, const Vec3& x_i, const Quat& q_i, const Vec3& x_j,
+                           const Quat& q_j) {
+  if (steps_ > 0) throw_runtime("rebond_beam: the DEM model has already taken ", steps_, " steps");
+  if (b < 0 || b >= num_beams()) throw_input("rebond_beam: beam ", b, " out of range");
+  if (!x_i.allFinite() || !x_j.allFinite() || !q_i.coeffs().allFinite() ||
+      !q_j.coeffs().allFinite() || !(q_i.norm() > 0.0) || !(q_j.norm() > 0.0))
+    throw_input("rebond_beam: beam ", b, " has a non-finite relaxed configuration");
+  const Index i = beams_.pairs(b, 0), j = beams_.pairs(b, 1);
+  fdem::rebond_beam(beams_, b, x_i, q_i.normalized(), state_.radius[i], x_j, q_j.normalized(),
+                    state_.radius[j], params_.beam);
+  initialized_ = false;
+}
+
 void DemModel::break_beam(Index b) {
   if (b < 0 || b >= num_beams()) throw_input("break_beam: beam ", b, " out of range");
   if (beams_.broken[b]) return;

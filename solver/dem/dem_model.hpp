@@ -150,6 +150,12 @@ public:
   // change counts as boundary work.
   void set_velocities(const MatX3d& velocity, const MatX3d& angular_velocity);
 
+  // Bonds beam b anew with its ends relaxed at (x_i, q_i) and (x_j, q_j) instead of the
+  // particles' reference positions and identity orientations (a beam across a junction of
+  // two DE regions, relaxed where the FE field puts its ends); before the first step only
+  // (RuntimeError after), InputError for b out of range or a non-finite configuration.
+  void rebond_beam(Index b, const Vec3& x_i, const Quat& q_i, const Vec3& x_j, const Quat& q_j);
+
   // Breaks beam b now (pre-cracks); its elastic energy counts as dissipated.
   void break_beam(Index b);
 

@@ -273,6 +273,35 @@ std::vector<std::array<Index, 2>> junction_bonds(const MatX3d& x, const Eigen::V
   return out;
 }
 
+// Where the FE field of `elements` (about to be replaced) puts the old ends (below
+// `first_new`) of the junction bonds: the relaxed centre x − u_FE(X) and orientation
+// exp(−θ_FE) q, with u_FE extrapolated linearly from the nearest element (the old centres
+// lie up to two radii outside the new elements) and θ_FE = axial(∇u) there. A beam bonded
+// there sees its old end displaced and rotated as the FE field says.
+std::map<Index, std::pair<Vec3, Quat>>
+fe_relaxed_ends(const FemModel& fe, const FemState& fs, std::span<const Index> elements,
+                const std::vector<std::array<Index, 2>>& bonds, Index first_new,
+                const MatX3d& reference, const MatX3d& position,
+                const std::vector<Quat>& orientation) {
+  std::map<Index, std::pair<Vec3, Quat>> out;
+  if (bonds.empty()) return out;
+  const ElementLocator locator(fe.mesh, elements);
+  for (const auto& b : bonds)
+    for (const Index p : b) {
+      if (p >= first_new || out.count(p)) continue;
+      const Point3 x_ref = reference.row(p).transpose();
+      const ElementPoint ep = locator.locate(x_ref);
+      const Point3 at = map_to_reference(fe.mesh, ep.element, ep.xi);
+      const Mat3 g = field_gradient(fe.mesh, fs.u, ep.element, ep.xi);
+      const Vec3 u = interpolate(fe.mesh, fs.u, ep.element, ep.xi) + g * (x_ref - at);
+      const Vec3 theta(0.5 * (g(2, 1) - g(1, 2)), 0.5 * (g(0, 2) - g(2, 0)),
+                       0.5 * (g(1, 0) - g(0, 1)));
+      out[p] = {Vec3(position.row(p).transpose()) - u,
+                quat_from_rotation_vector(-theta) * orientation[static_cast<std::size_t>(p)]};
+    }
+  return out;
+}
+
 // The parts an extend event packs one after the other: the new elements' face-connected
 // pieces when together they are not packable (they touch each other only along an edge or
 // at a corner, across kept DEs) but each piece is; otherwise the new elements as one part.
@@ -463,6 +492,7 @@ Simulation::DeArrays Simulation::current_de() const {
   a.pairs = de_->beams().pairs;
   a.broken = de_->beams().broken;
   a.region = de_region_;
+  a.rest = beam_rest_;
   a.density = ps.mass.array() / (4.0 / 3.0 * std::numbers::pi * ps.radius.array().cube());
   return a;
 }
@@ -483,6 +513,8 @@ void Simulation::install_model(const DeArrays& a) {
   }
   de_ = std::make_unique<DemModel>(a.reference, a.radius, a.pairs, de_params_, a.on_boundary);
   de_->set_densities(a.density);
+  for (const BeamRest& r : a.rest) de_->rebond_beam(r.beam, r.x_i, r.q_i, r.x_j, r.q_j);
+  beam_rest_ = a.rest;
   for (Index b = 0; b < static_cast<Index>(a.broken.size()); ++b)
     if (a.broken[static_cast<std::size_t>(b)]) de_->break_beam(b);
   de_->set_configuration(a.position, a.orientation);
@@ -697,10 +729,17 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   }
   std::vector<std::array<Index, 2>> pairs;
   std::vector<std::uint8_t> broken;
+  std::size_t next_rest = 0;
   for (Index b = 0; b < old.pairs.rows(); ++b) {
     const Index i = old_to_new[static_cast<std::size_t>(old.pairs(b, 0))];
     const Index j = old_to_new[static_cast<std::size_t>(old.pairs(b, 1))];
+    while (next_rest < old.rest.size() && old.rest[next_rest].beam < b) ++next_rest;
     if (i < 0 || j < 0) continue;
+    if (next_rest < old.rest.size() && old.rest[next_rest].beam == b) {
+      BeamRest r = old.rest[next_rest];
+      r.beam = static_cast<Index>(pairs.size());
+      all.rest.push_back(r);
+    }
     pairs.push_back({i, j});
     broken.push_back(old.broken[static_cast<std::size_t>(b)]);
   }
@@ -709,6 +748,7 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
     broken.push_back(0);
   }
   Index junction = 0;
+  const std::size_t junction_rest_begin = all.rest.size();
   if (!repack && !merged.empty()) {
     // Extend: bond old and new DEs across the junction (junction_bonds above). The spheres
     // facing it are the wall spheres of either side within 2 radii of a face the new
@@ -760,8 +800,22 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
     for (Index p = 0; p < n_new; ++p)
       if (pk.on_boundary[static_cast<std::size_t>(p)] && facing(n_keep + p))
         new_c.push_back(n_keep + p);
-    for (const auto& pr : junction_bonds(all.reference, all.radius, old_c, new_c, target,
-                                         region.report.quality.gap_factor)) {
+    const std::vector<std::array<Index, 2>> bonds = junction_bonds(
+        all.reference, all.radius, old_c, new_c, target, region.report.quality.gap_factor);
+    // The old end of a junction beam is relaxed where the FE field of the new elements
+    // puts it, not at its reference: the DEs that were coupled to the replaced faces have
+    // rolled on them (the lever-arm coupling leaves that mode to the beams) by up to
+    // 1e-2 rad more than the FE rotates, which sits their centres 2–24 µm off the FE field
+    // and, bonded at the reference, pre-strained junction beams by 5e-3–1e-2 (more than
+    // the Kalthoff case's failure strain). Relaxed this way a junction beam starts with the
+    // FE strain along it, as the beams inside the new part do.
+    const std::map<Index, std::pair<Vec3, Quat>> relaxed = fe_relaxed_ends(
+        fe_, fs_, new_elements, bonds, n_keep, all.reference, all.position, all.orientation);
+    for (const auto& pr : bonds) {
+      const Index i = pr[0], j = pr[1]; // i < j: the old end first (old DEs come first)
+      const auto& [x_i, q_i] = relaxed.at(i);
+      all.rest.push_back({static_cast<Index>(pairs.size()), x_i,
+                          Vec3(all.reference.row(j).transpose()), q_i, Quat::Identity()});
       pairs.push_back(pr);
       broken.push_back(0);
       ++junction;
@@ -777,12 +831,43 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   const double coupling_before = coupling_seconds_;
   install_de(all, initial);
   rec.seconds_factorisation = coupling_seconds_ - coupling_before;
+  std::vector<Index> junction_beams;
+  for (std::size_t k = junction_rest_begin; k < all.rest.size(); ++k)
+    junction_beams.push_back(all.rest[k].beam);
   if (c_.remesh.compatibility_correction && coupling_.num_points() > 0) {
     t0 = std::chrono::steady_clock::now();
-    correct_new_des(all, n_keep);
+    correct_new_des(all, n_keep, junction_beams);
     rec.seconds_correction = seconds_since(t0);
   }
+  // The new end of a junction beam is relaxed at its reference moved by what the
+  // correction changed, so the beam keeps the FE strain along it: the correction, which
+  // holds the old DEs, would otherwise load the junction with its whole change (it raised
+  // the junction beams' mean strain 1.5–2× on the Kalthoff case).
+  if (!junction_beams.empty()) {
+    const ParticleState& ps = de_->particles();
+    for (std::size_t k = junction_rest_begin; k < all.rest.size(); ++k) {
+      BeamRest& r = all.rest[k];
+      const Index j = pairs[static_cast<std::size_t>(r.beam)][1];
+      r.x_j =
+          all.reference.row(j).transpose() + (ps.position.row(j) - all.position.row(j)).transpose();
+      r.q_j = all.orientation[static_cast<std::size_t>(j)].conjugate() *
+              ps.orientation[static_cast<std::size_t>(j)];
+      de_->rebond_beam(r.beam, r.x_i, r.q_i, r.x_j, r.q_j);
+    }
+    beam_rest_ = all.rest;
+  }
   if (!initial) start(dt);
+  if (junction > 0) {
+    double worst = 0.0, sum = 0.0;
+    for (Index b = static_cast<Index>(pairs.size()) - junction;
+         b < static_cast<Index>(pairs.size()); ++b) {
+      const double e = de_->beam_response(b).elongation / de_->beams().section[b].length;
+      worst = std::max(worst, std::abs(e));
+      sum += std::abs(e);
+    }
+    log::info("junction beams start at axial strains up to ", worst, " (mean |strain| ",
+              sum / static_cast<double>(junction), ")");
+  }
 
   rec.elements_removed = static_cast<Index>(new_elements.size());
   rec.des_added = n_new;
@@ -804,7 +889,8 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   return rec;
 }
 
-void Simulation::correct_new_des(const DeArrays& a, Index first_new) {
+void Simulation::correct_new_des(const DeArrays& a, Index first_new,
+                                 std::span<const Index> ignored_beams) {
   const Index n = a.radius.size();
   const std::vector<Quat> identity(static_cast<std::size_t>(n), Quat::Identity());
   MatX3d u = a.position - a.reference, theta(n, 3);
@@ -815,7 +901,10 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new) {
   CompatibilityInput in;
   in.reference = &a.reference;
   in.orientation0 = &identity;
-  in.beams = &de_->beams();
+  // Ignored beams take no part in the correction's equilibrium (flagged broken in a copy).
+  BeamSet beams = de_->beams();
+  for (const Index b : ignored_beams) beams.broken[static_cast<std::size_t>(b)] = 1;
+  in.beams = &beams;
   in.movable.assign(static_cast<std::size_t>(n), 0);
   for (Index p = first_new; p < n; ++p) in.movable[static_cast<std::size_t>(p)] = 1;
   // The coupled DEs keep the transferred rotation, so that their targets (built with it)

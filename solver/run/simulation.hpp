@@ -95,6 +95,14 @@ public:
   void restore_state(const StateArchive& archive);
 
 private:
+  // A beam relaxed elsewhere than at its ends' reference positions and identity
+  // orientations: a junction beam of the extend mode, relaxed where the FE field put its
+  // old end (see substitute()).
+  struct BeamRest {
+    Index beam = 0;
+    Vec3 x_i, x_j;
+    Quat q_i, q_j;
+  };
   struct DeArrays {
     MatX3d reference, position, velocity, angular_velocity;
     Eigen::VectorXd radius, density;
@@ -102,7 +110,8 @@ private:
     std::vector<Quat> orientation;
     MatX2i pairs;
     std::vector<std::uint8_t> broken;
-    std::vector<Index> region; // per DE
+    std::vector<Index> region;  // per DE
+    std::vector<BeamRest> rest; // ascending beam
   };
   DeArrays current_de() const;
   void install_de(const DeArrays& a, bool strict_interface); // install_model + install_coupling
@@ -111,7 +120,10 @@ private:
   EventRecord substitute(const std::vector<Index>& new_elements,
                          const std::vector<Index>& merged_regions, double dt, bool initial);
   CookConfig cook_config(std::uint64_t seed) const;
-  void correct_new_des(const DeArrays& installed, Index first_new);
+  // Moves the DEs from first_new on so the coupled ones sit on the FE faces (sec. 5.3),
+  // keeping the forces of the beams on them except `ignored_beams`.
+  void correct_new_des(const DeArrays& installed, Index first_new,
+                       std::span<const Index> ignored_beams);
 
   CaseFile c_;
   std::filesystem::path case_dir_;
@@ -124,8 +136,9 @@ private:
   double bond_gap_factor_ = 0.0;     // ε of the region packings so far (largest), for extensions
   std::unique_ptr<SubstitutionCriterion> criterion_;
   std::unique_ptr<DemModel> de_;
-  std::vector<Index> de_bc_index_; // per case BC: index in the DEM, or −1
-  std::vector<Index> de_region_;   // per DE
+  std::vector<Index> de_bc_index_;  // per case BC: index in the DEM, or −1
+  std::vector<Index> de_region_;    // per DE
+  std::vector<BeamRest> beam_rest_; // of the installed model
   std::vector<Index> element_region_;
   Index next_region_ = 0;
   LagrangeCoupling coupling_;

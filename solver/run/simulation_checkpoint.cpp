@@ -118,6 +118,19 @@ void Simulation::save_state(StateArchive& a) const {
   a.put(p + "de/on_boundary", std::span<const std::uint8_t>(d.on_boundary));
   a.put_matrix(p + "de/pairs", d.pairs);
   a.put(p + "de/region", std::span<const std::int64_t>(de_region_));
+  // Junction beams relaxed off their ends' references: beam, then x_i, q_i, x_j, q_j
+  // (quaternions as x, y, z, w).
+  Eigen::Matrix<double, Eigen::Dynamic, 14, Eigen::RowMajor> rest(static_cast<Index>(d.rest.size()),
+                                                                  14);
+  std::vector<std::int64_t> rest_beam;
+  for (std::size_t k = 0; k < d.rest.size(); ++k) {
+    const BeamRest& r = d.rest[k];
+    rest_beam.push_back(r.beam);
+    rest.row(static_cast<Index>(k)) << r.x_i.transpose(), r.q_i.coeffs().transpose(),
+        r.x_j.transpose(), r.q_j.coeffs().transpose();
+  }
+  a.put(p + "de/rest_beam", std::span<const std::int64_t>(rest_beam));
+  a.put_matrix(p + "de/rest", rest);
   de_->save_state(a, p + "de/model/");
   a.put_matrix(p + "coupling/lambda", coupling_.multipliers());
   a.put_matrix(p + "coupling/fe_force", coupling_.fe_force());
@@ -144,6 +157,24 @@ void Simulation::restore_state(const StateArchive& a) {
       if (d.pairs(b, 0) < 0 || d.pairs(b, 1) >= n || d.pairs(b, 0) >= d.pairs(b, 1))
         throw_input("checkpoint: beam ", b, " joins particles ", d.pairs(b, 0), " and ",
                     d.pairs(b, 1), " (allowed 0 <= i < j < ", n, ")");
+    const std::vector<Index> rest_beam = to_index(a.integers(p + "de/rest_beam"));
+    const auto rest =
+        a.matrix<Eigen::Matrix<double, Eigen::Dynamic, 14, Eigen::RowMajor>>(p + "de/rest");
+    if (rest.rows() != static_cast<Index>(rest_beam.size())) throw_bad_shape(p + "de/rest");
+    for (std::size_t k = 0; k < rest_beam.size(); ++k) {
+      const Index b = rest_beam[k];
+      if (b < 0 || b >= d.pairs.rows() || (k > 0 && b <= rest_beam[k - 1]))
+        throw_input("checkpoint: relaxed beam ", b, " (allowed ascending in [0, ", d.pairs.rows(),
+                    "))");
+      const auto row = rest.row(static_cast<Index>(k));
+      BeamRest r;
+      r.beam = b;
+      r.x_i = row.segment<3>(0).transpose();
+      r.q_i.coeffs() = row.segment<4>(3).transpose();
+      r.x_j = row.segment<3>(7).transpose();
+      r.q_j.coeffs() = row.segment<4>(10).transpose();
+      d.rest.push_back(r);
+    }
     // Placeholders until restore_state() below puts the stored state back.
     d.position = d.reference;
     d.velocity = MatX3d::Zero(n, 3);

@@ -4,6 +4,8 @@
 // (data/cases/small/02_notched_plate.yaml) reaches its expected outcome.
 #include "shared/config/parameters.hpp"
 #include "shared/io/h5.hpp"
+#include "solver/common/state_archive.hpp"
+#include "solver/remesh/field_transfer.hpp"
 #include "solver/run/run_case.hpp"
 #include "solver/run/simulation.hpp"
 
@@ -159,6 +161,120 @@ TEST(RemeshEvent, ExtendJunctionIsCrossedLikeThePackingsInside) {
             0.7 * static_cast<double>(std::min(inside_old, inside_new)));
 }
 
+// A junction beam of an extend event starts with the strain the FE field has along it,
+// like the beams inside the new part. The block is pulled along z (base held) and its
+// lower half is DE; the upper neighbours are then substituted. The old DEs that were
+// coupled to the replaced faces have moved and rolled with the dynamics of the coupling,
+// away from where the FE field puts them; bonded at their reference configuration the
+// junction beams took that mismatch as strain (and the compatibility correction, which
+// holds the old DEs, added its own change to them).
+// The block of block_case() at rest, base held, top pulled along z from rest to 2 m/s
+// over 20 µs.
+CaseFile pulled_block() {
+  CaseFile c = block_case("extend");
+  c.initial_velocity = {0, 0, 0};
+  BoundarySection hold;
+  hold.name = "hold";
+  hold.kind = "fixed";
+  hold.point = {0, 0, 0};
+  BoundarySection pull;
+  pull.name = "pull";
+  pull.kind = "velocity";
+  pull.point = {0, 0, 0.08};
+  pull.components = {"z"};
+  pull.function = "ramp";
+  pull.t0 = 0;
+  pull.t1 = 2e-5;
+  pull.v0 = 0;
+  pull.v1 = 2.0;
+  c.boundary_conditions = {hold, pull};
+  return c;
+}
+
+TEST(RemeshEvent, ExtendJunctionBeamsStartWithTheFeStrainAlongThem) {
+  Simulation sim(pulled_block(), fs::path(FDEM_DATA_DIR));
+  double dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 40; ++k) sim.step(dt);
+  sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
+  dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 150; ++k) sim.step(dt);
+  const Index n_old = sim.de()->num_particles();
+  const std::vector<Index> fresh = elements_in(sim, 0.04, 0.06);
+  // The FE strain at each new DE's place, read before the elements go.
+  const ElementLocator locator(sim.fe().mesh, fresh);
+  const MatX3d u_fe = sim.fe_state().u;
+  const FemModel& fe = sim.fe();
+  const EventRecord ev = sim.substitute_now(fresh, sim.stable_step());
+  ASSERT_GT(ev.des_added, 50);
+  const DemModel& de = *sim.de();
+  const MatX3d& x0 = de.particles().reference;
+  double err_junction = 0, err_inside = 0, strain = 0;
+  Index n_junction = 0, n_inside = 0;
+  for (Index b = 0; b < de.num_beams(); ++b) {
+    const Index i = de.beams().pairs(b, 0), j = de.beams().pairs(b, 1);
+    if (j < n_old) continue; // an old beam
+    const Vec3 mid = 0.5 * (x0.row(i) + x0.row(j)).transpose();
+    const ElementPoint ep = locator.locate(mid);
+    const Mat3 g = field_gradient(fe.mesh, u_fe, ep.element, ep.xi);
+    const Vec3 e = (x0.row(j) - x0.row(i)).normalized().transpose();
+    const double expected = e.dot(0.5 * (g + g.transpose()) * e);
+    const double got = de.beam_response(b).elongation / de.beams().section[b].length;
+    const double err = std::abs(got - expected);
+    if (i < n_old) {
+      err_junction += err;
+      ++n_junction;
+    } else {
+      err_inside += err;
+      ++n_inside;
+    }
+    strain += std::abs(expected);
+  }
+  ASSERT_GT(n_junction, 20);
+  err_junction /= static_cast<double>(n_junction);
+  err_inside /= static_cast<double>(n_inside);
+  strain /= static_cast<double>(n_junction + n_inside);
+  std::printf("mean FE strain along the new beams %.3g; mean error: junction %.3g, inside %.3g\n",
+              strain, err_junction, err_inside);
+  ASSERT_GT(strain, 1e-4); // the block is strained
+  EXPECT_LT(err_junction, 1.5 * err_inside + 0.05 * strain);
+}
+
+// A checkpoint taken after an extend event (its junction beams relaxed off their
+// references) continues bitwise in a Simulation restored from it.
+TEST(RemeshEvent, StateAfterAnExtendEventRestoresBitwise) {
+  const CaseFile c = pulled_block();
+  Simulation sim(c, fs::path(FDEM_DATA_DIR));
+  double dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 40; ++k) sim.step(dt);
+  sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
+  dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 100; ++k) sim.step(dt);
+  sim.substitute_now(elements_in(sim, 0.04, 0.06), dt);
+  dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 10; ++k) sim.step(dt);
+  StateArchive saved;
+  sim.save_state(saved);
+  EXPECT_TRUE(saved.has("sim/de/rest"));
+  EXPECT_GT(saved.integers("sim/de/rest_beam").size(), 20u);
+  Simulation copy(c, fs::path(FDEM_DATA_DIR));
+  copy.restore_state(saved);
+  for (int k = 0; k < 100; ++k) {
+    sim.step(dt);
+    copy.step(dt);
+  }
+  EXPECT_EQ(sim.de()->particles().position, copy.de()->particles().position);
+  EXPECT_EQ(sim.fe_state().u, copy.fe_state().u);
+  StateArchive a, b;
+  sim.save_state(a);
+  copy.save_state(b);
+  EXPECT_TRUE(a.differences(b).empty()) << a.differences(b).front();
+}
+
 // Two new elements that touch each other only along an edge, where an element of the
 // existing region fills one of the other two places around the edge: the merged region is
 // packable, the new elements alone are not. The event extends the region with the fourth
@@ -214,8 +330,12 @@ TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {
       EXPECT_EQ(counts(static_cast<Index>(k), 2), 0.0) << "t = " << t[k];
     }
   ASSERT_GT(s.n_beams_broken, 50);
-  // Broken-beam midpoints of the last frame: spread across the width (y), narrow in x,
-  // centred on the notches at x = 1.5 m.
+  // Broken-beam midpoints of the last frame. The crack: those within 0.25 m (2.5
+  // elements) in x of their median, which must hold nearly all of them, lie centred on
+  // the notches at x = 1.5 m and run across the width (y), narrow in x. The few others are
+  // damage where the bulk itself reaches the substitution and failure strains late in
+  // the run (the nominal strain of the pulled plate is 0.0065 at 10 ms, 0.008 at the end)
+  // before the crack has cut the plate.
   const std::vector<std::string> frames = f.children("/frames");
   std::string last = frames.front();
   for (const auto& k : frames)
@@ -225,21 +345,32 @@ TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {
   const std::vector<std::uint8_t> broken =
       f.read_vector<std::uint8_t>("/frames/" + last + "/beams/broken");
   std::vector<Vec3> mid;
+  std::vector<double> xs;
   for (Index b = 0; b < pairs.rows(); ++b)
-    if (broken[static_cast<std::size_t>(b)])
+    if (broken[static_cast<std::size_t>(b)]) {
       mid.push_back(0.5 * (x.row(pairs(b, 0)) + x.row(pairs(b, 1))).transpose());
+      xs.push_back(mid.back().x());
+    }
+  std::nth_element(xs.begin(), xs.begin() + static_cast<std::ptrdiff_t>(xs.size() / 2), xs.end());
+  const double median = xs[xs.size() / 2];
+  std::vector<Vec3> crack;
+  for (const Vec3& m : mid)
+    if (std::abs(m.x() - median) < 0.25) crack.push_back(m);
   Vec3 mean = Vec3::Zero();
-  for (const Vec3& m : mid) mean += m / static_cast<double>(mid.size());
+  for (const Vec3& m : crack) mean += m / static_cast<double>(crack.size());
   Mat3 cov = Mat3::Zero();
   double y_lo = 1e9, y_hi = -1e9;
-  for (const Vec3& m : mid) {
-    cov += (m - mean) * (m - mean).transpose() / static_cast<double>(mid.size());
+  for (const Vec3& m : crack) {
+    cov += (m - mean) * (m - mean).transpose() / static_cast<double>(crack.size());
     y_lo = std::min(y_lo, m.y());
     y_hi = std::max(y_hi, m.y());
   }
-  std::printf(
-      "crack: %zu broken beams, centre x = %.3f m, y from %.3f to %.3f m, sd x %.3f y %.3f\n",
-      mid.size(), mean.x(), y_lo, y_hi, std::sqrt(cov(0, 0)), std::sqrt(cov(1, 1)));
+  const double share = static_cast<double>(crack.size()) / static_cast<double>(mid.size());
+  std::printf("crack: %zu of %zu broken beams (%.2f), centre x = %.3f m, y from %.3f to %.3f m, "
+              "sd x %.3f y %.3f\n",
+              crack.size(), mid.size(), share, mean.x(), y_lo, y_hi, std::sqrt(cov(0, 0)),
+              std::sqrt(cov(1, 1)));
+  EXPECT_GT(share, 0.85);
   EXPECT_NEAR(mean.x(), 1.5, 0.3);
   EXPECT_GT(y_hi - y_lo, 0.6);
   EXPECT_GT(cov(1, 1), 2.0 * cov(0, 0));
