@@ -117,17 +117,21 @@ def main():
             out["crack_angle_deg"] = ang
             out["crack_points"] = n
             out["crack_cluster_size"] = int(len(cluster))
-            # Crack-tip speed: farthest broken midpoint from the tip per frame.
+            # Crack-tip speed: per frame, the farthest midpoint of the crack connected to the
+            # tip (damage elsewhere, e.g. where reflected waves meet, is not this crack).
             reach = []
             for t, k in fr:
                 m, nb = broken_midpoints(f, k)
-                r = float(np.max(np.linalg.norm(m[:, :2] - tip[None, :], axis=1))) if nb else 0.0
+                c = tip_cluster(m, tip, a.crack_link, a.crack_window[0]) if nb else m
+                r = float(np.max(np.linalg.norm(c[:, :2] - tip[None, :], axis=1))) if len(c) else 0.0
                 reach.append((t, r))
             out["crack_reach"] = reach
             rs = np.array(reach)
             moving = rs[rs[:, 1] > 0]
             if len(moving) >= 3:
                 out["crack_speed_max_m_s"] = float(np.max(np.diff(moving[:, 1]) / np.diff(moving[:, 0])))
+                out["crack_speed_mean_m_s"] = float(
+                    (moving[-1, 1] - moving[0, 1]) / (moving[-1, 0] - moving[0, 0]))
 
         import matplotlib
 
