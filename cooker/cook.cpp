@@ -165,7 +165,7 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
     }
     for (double v : part) effective_volume += v;
   }
-  const auto n =
+  auto n =
       static_cast<Index>(std::llround(config.volume_fraction * effective_volume / mean_volume));
   if (n < 1)
     throw_input("the shell (volume ", geometry.volume(),
@@ -224,7 +224,41 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
            std::log(first_overlap / std::max(ov, config.overlap_tolerance)) /
                std::log(first_overlap / config.overlap_tolerance));
   };
-  const cooker::RelaxStats relax = cooker::relax_packing(position, radius, grid, geometry, rs);
+  cooker::RelaxStats relax = cooker::relax_packing(position, radius, grid, geometry, rs);
+  // Spheres jammed where the part is thinner than they are (a sliver between a slot and an
+  // element face, a sharp re-entrant corner) keep the relaxation from converging however
+  // long it runs (the largest overlap stays at 10–20 % of r): the worst few are removed
+  // and the others relaxed again, within a budget of 1 % of the spheres (at least 8).
+  const Index removable = std::max<Index>(8, n / 100);
+  Index removed = 0;
+  for (int round = 0; !relax.converged && round < 8; ++round) {
+    std::vector<double> per;
+    cooker::measure_overlaps(position, radius, grid, geometry, &per);
+    const double worst = *std::max_element(per.begin(), per.end());
+    const double cut = std::max(config.overlap_tolerance, 0.5 * worst);
+    std::vector<Index> keep;
+    for (Index i = 0; i < n; ++i)
+      if (per[static_cast<std::size_t>(i)] <= cut) keep.push_back(i);
+    const Index drop = n - static_cast<Index>(keep.size());
+    if (drop == 0 || removed + drop > removable || keep.empty()) break;
+    MatX3d p2(static_cast<Index>(keep.size()), 3);
+    Eigen::VectorXd r2(static_cast<Index>(keep.size()));
+    for (std::size_t k = 0; k < keep.size(); ++k) {
+      p2.row(static_cast<Index>(k)) = position.row(keep[k]);
+      r2[static_cast<Index>(k)] = radius[keep[k]];
+    }
+    position.swap(p2);
+    radius.swap(r2);
+    n = position.rows();
+    removed += drop;
+    const int sweeps_before = relax.sweeps;
+    relax = cooker::relax_packing(position, radius, grid, geometry, rs);
+    relax.sweeps += sweeps_before;
+  }
+  if (removed > 0)
+    result.warnings.push_back("removed " + std::to_string(removed) +
+                              " spheres jammed where the part is thinner than they are, so "
+                              "the relaxation could converge");
   result.relaxation = relax;
   if (!relax.converged)
     throw_runtime("relaxation did not converge in ", relax.sweeps, " sweeps: largest overlap ",

@@ -336,9 +336,17 @@ RelaxStats relax_packing(MatX3d& position, const Eigen::VectorXd& radius, const 
 }
 
 OverlapStats measure_overlaps(const MatX3d& position, const Eigen::VectorXd& radius,
-                              const CellGrid& grid, const ShellGeometry& geometry) {
+                              const CellGrid& grid, const ShellGeometry& geometry,
+                              std::vector<double>* per_sphere) {
   OverlapStats out;
   const Index n = position.rows(), nc = grid.num_cells();
+  if (per_sphere) per_sphere->assign(static_cast<std::size_t>(n), 0.0);
+  const auto note = [&](Index i, double rel) {
+    if (per_sphere) {
+      double& v = (*per_sphere)[static_cast<std::size_t>(i)];
+      v = std::max(v, rel);
+    }
+  };
   std::vector<Index> cell(n), start(nc + 1, 0), order(n);
   for (Index i = 0; i < n; ++i) cell[i] = grid.cell_of(position.row(i).transpose());
   for (Index i = 0; i < n; ++i) ++start[cell[i] + 1];
@@ -363,6 +371,8 @@ OverlapStats measure_overlaps(const MatX3d& position, const Eigen::VectorXd& rad
             if (delta <= 0.0) continue;
             const double rel = delta / std::min(ri, radius[j]);
             out.max_pair = std::max(out.max_pair, rel);
+            note(i, rel);
+            note(j, rel);
             sum += rel;
             ++out.overlapping_pairs;
           }
@@ -373,6 +383,7 @@ OverlapStats measure_overlaps(const MatX3d& position, const Eigen::VectorXd& rad
       for_each_wall_contact(geometry, xi, grid.near_triangle.data() + k0, k1 - k0, ri,
                             [&](const WallContact& w) {
                               out.max_wall = std::max(out.max_wall, (ri - w.depth) / ri);
+                              note(i, (ri - w.depth) / ri);
                             });
     }
   }

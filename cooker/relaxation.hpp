@@ -18,6 +18,7 @@
 #include "cooker/shell_geometry.hpp"
 
 #include <functional>
+#include <vector>
 
 namespace fdem::cooker {
 
@@ -54,7 +55,10 @@ struct OverlapStats {
   Index overlapping_pairs = 0;
   double max_wall = 0.0;
 };
+// per_sphere (optional, resized to N): the largest relative overlap each sphere takes part
+// in (a pair counts for both spheres).
 OverlapStats measure_overlaps(const MatX3d& position, const Eigen::VectorXd& radius,
-                              const CellGrid& grid, const ShellGeometry& geometry);
+                              const CellGrid& grid, const ShellGeometry& geometry,
+                              std::vector<double>* per_sphere = nullptr);
 
 } // namespace fdem::cooker

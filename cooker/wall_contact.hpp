@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace fdem::cooker {
@@ -53,6 +54,13 @@ void for_each_wall_contact(const ShellGeometry& g, const Vec3& x, const Index* c
     else
       ++hits[m].seen;
   }
+  // A feature that puts the centre outside is a crossed wall only if it is the nearest
+  // one: across a slot narrower than the reach, the far flank is a local minimum seen from
+  // its outer side, and counting it dragged spheres into the slot (the relaxation then
+  // could not converge near notches).
+  double nearest2 = std::numeric_limits<double>::infinity();
+  for (int m = 0; m < n; ++m)
+    if (hits[m].seen == hits[m].needed) nearest2 = std::min(nearest2, hits[m].tp.distance2);
   for (int m = 0; m < n; ++m) {
     const Hit& h = hits[m];
     if (h.seen != h.needed) continue;
@@ -61,7 +69,7 @@ void for_each_wall_contact(const ShellGeometry& g, const Vec3& x, const Index* c
     const double dist = std::sqrt(h.tp.distance2);
     const bool in = away.dot(normal) < 0.0;
     const double depth = in ? dist : -dist;
-    if (depth >= reach) continue;
+    if (depth >= reach || (!in && h.tp.distance2 > nearest2)) continue;
     Vec3 inward = -normal; // a centre right on the surface
     if (dist > 0.0) inward = (in ? 1.0 : -1.0) / dist * away;
     on_contact(WallContact{h.tp.point, depth, inward});

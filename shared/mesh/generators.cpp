@@ -383,6 +383,29 @@ VolumeMesh make_kalthoff_half_plate(const KalthoffSpec& spec) {
     const bool tip = n.i == i_tip && n.j >= j_lo && n.j <= j_hi;
     return flank || tip;
   });
+
+  // Ahead of the tip the notch-wide cell row widens to the height of its neighbours within
+  // two cells: the rows from two below the slot to two above it are blended into equal
+  // rows. Left as a 1 mm row through the whole plate, it was the first thing substituted
+  // (thin cells resolve the shear band along the notch line best) and packed one DE thick,
+  // a weak line that led the crack straight ahead instead of at the kink angle.
+  const Index j_a = std::max<Index>(j_lo - 2, 0);
+  const Index j_b = std::min<Index>(j_hi + 2, static_cast<Index>(ys.size()) - 1);
+  const Index i_end = std::min<Index>(i_tip + 2, static_cast<Index>(xs.size()) - 1);
+  const double x_tip = xs[static_cast<std::size_t>(i_tip)];
+  const double blend = xs[static_cast<std::size_t>(i_end)] - x_tip;
+  if (j_a < j_lo && j_b > j_hi && blend > 0.0) {
+    const double y_a = ys[static_cast<std::size_t>(j_a)], y_b = ys[static_cast<std::size_t>(j_b)];
+    for (Index v = 0; v < mesh.num_nodes(); ++v) {
+      const LatticeNode& n = lattice[static_cast<std::size_t>(v)];
+      if (n.i <= i_tip || n.j <= j_a || n.j >= j_b) continue;
+      const double s = std::min(1.0, (mesh.nodes(v, 0) - x_tip) / blend);
+      const double w = s * s * (3.0 - 2.0 * s);
+      const double even =
+          y_a + (y_b - y_a) * static_cast<double>(n.j - j_a) / static_cast<double>(j_b - j_a);
+      mesh.nodes(v, 1) = (1.0 - w) * ys[static_cast<std::size_t>(n.j)] + w * even;
+    }
+  }
   return mesh;
 }
 

@@ -113,6 +113,9 @@ VolumeMesh make_notched_plate(const NotchedPlateSpec& spec = {});
 // notch_element_size; in y, at 0 and height with element_size and at both notch
 // flanks with notch_element_size; `layers` equal cells through the thickness.
 // With the defaults: 20 × 21 × 2 cells, 820 H8 (the 2 × 10 slot cells removed).
+// Ahead of the tip (x > notch_length) the slot-wide row and the two rows on either side
+// are blended into five equal rows over two cells in x (smoothstep), so that no
+// notch-wide row runs through the plate; behind the tip the grid is as above.
 struct KalthoffSpec {
   double length = 0.1;               // x, from the impacted edge [m]
   double height = 0.1;               // y, from the symmetry plane [m]

@@ -567,6 +567,20 @@ TEST(Generators, KalthoffHalfPlateDefaults) {
   const BoundaryShell b = extract_boundary_shell(m, all);
   const double perimeter = 4 * 0.1 + 2 * 0.05; // outer edge + both flanks (mouth and tip cancel)
   expect_valid_boundary(m, all, b, 2.0 * (0.01 - 0.05 * w) + perimeter * 0.009);
+
+  // No notch-wide row ahead of the tip: two cells past it, the five rows around the notch
+  // line (4.9, 4.9, 1, 4.9, 4.9 mm behind the tip) are equal, 4.12 mm each.
+  double thinnest = 1.0;
+  for (Index e = 0; e < m.num_elements(); ++e) {
+    if (element_centroid(m, e).x() < 0.05 + 0.01) continue;
+    double lo = 1.0, hi = -1.0;
+    for (Index a = 0; a < 8; ++a) {
+      lo = std::min(lo, m.nodes(m.elements(e, a), 1));
+      hi = std::max(hi, m.nodes(m.elements(e, a), 1));
+    }
+    thinnest = std::min(thinnest, hi - lo);
+  }
+  EXPECT_NEAR(thinnest, (0.025 + w / 2 + 2 * 0.0049 - (0.025 - w / 2 - 2 * 0.0049)) / 5, 2e-4);
 }
 
 TEST(Generators, KalthoffRefinedAtTheTip) {
@@ -579,10 +593,11 @@ TEST(Generators, KalthoffRefinedAtTheTip) {
   EXPECT_NO_THROW(check_mesh(m, "Kalthoff"));
   EXPECT_NEAR(mesh_volume(m), 0.1 * 0.1 * 0.009 - 0.05 * 0.0012 * 0.009, 1e-15);
   expect_no_centroid_in(m, {slot(0.0, 0.05, 0.025 - 0.0006, 0.025 + 0.0006)});
+  // Grid lines behind the tip (ahead of it the rows near the notch line are blended).
   std::set<double> xs, ys;
   for (Index i = 0; i < m.num_nodes(); ++i) {
     xs.insert(m.nodes(i, 0));
-    ys.insert(m.nodes(i, 1));
+    if (m.nodes(i, 0) <= 0.05) ys.insert(m.nodes(i, 1));
   }
   const std::vector<double> x(xs.begin(), xs.end()), y(ys.begin(), ys.end());
   const auto tip = std::find(x.begin(), x.end(), 0.05);
