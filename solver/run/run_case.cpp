@@ -208,8 +208,11 @@ RunSummary run_case(const RunOptions& options) {
     h.step = ls.steps;
     return h;
   };
-  // The last good state, kept in memory for a post-mortem checkpoint if the run diverges.
+  // The last good state, kept in memory for a post-mortem checkpoint if the run diverges:
+  // every 100 steps at most, and no more often than keeps its cost within 1 % of the loop
+  // (a snapshot of a 94k-DE model took 0.54 s against 0.076 s a step: 7 % at every 100).
   constexpr Index snapshot_every = 100;
+  constexpr double snapshot_budget = 0.01;
   StateArchive last_good = snapshot();
   CheckpointHeader last_good_header = header();
   const auto diverge = [&](const std::string& why) {
@@ -290,7 +293,8 @@ RunSummary run_case(const RunOptions& options) {
         ls.since_start = 0;
       }
     }
-    if (ls.steps % snapshot_every == 0) {
+    if (ls.steps - last_good_header.step >= snapshot_every &&
+        snapshot_seconds <= snapshot_budget * seconds_since(loop0)) {
       const auto t0 = std::chrono::steady_clock::now();
       last_good = snapshot();
       last_good_header = header();
