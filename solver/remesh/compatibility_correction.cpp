@@ -87,10 +87,33 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
     Eigen::SparseMatrix<double> krr(nr, nr);
     krr.setFromTriplets(t.begin(), t.end());
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(krr);
-    if (ldlt.info() != Eigen::Success) return out;
+    if (ldlt.info() != Eigen::Success) {
+      out.failure = "the factorisation of K_rr failed";
+      return out;
+    }
     const Eigen::VectorXd dur = ldlt.solve(rhs_u), dvr = ldlt.solve(rhs_v);
-    if (ldlt.info() != Eigen::Success || !dur.allFinite() || !dvr.allFinite()) return out;
-    if (dur.cwiseAbs().maxCoeff() > 1e3 * scale) return out;
+    if (ldlt.info() != Eigen::Success || !dur.allFinite() || !dvr.allFinite()) {
+      out.failure = "the solve gave non-finite values";
+      return out;
+    }
+    // Translations against the prescribed changes, rotations against them over the mean
+    // beam length (a rotation of 1e-3 rad is no runaway, whatever the metres say).
+    double length = 0.0;
+    for (const BeamSection& sec : in.beams->section) length += sec.length;
+    length =
+        in.beams->section.empty() ? extent : length / static_cast<double>(in.beams->section.size());
+    double max_t = 0.0, max_r = 0.0;
+    for (Index d = 0; d < 6 * n; ++d) {
+      const Index ri = r_index[sz(d)];
+      if (ri < 0) continue;
+      (d % 6 < 3 ? max_t : max_r) = std::max(d % 6 < 3 ? max_t : max_r, std::abs(dur[ri]));
+    }
+    if (max_t > 1e3 * scale || max_r * length > 1e3 * scale) {
+      out.failure = "the correction ran away (translations up to " + std::to_string(max_t) +
+                    " m, rotations up to " + std::to_string(max_r) +
+                    " rad, against prescribed changes up to " + std::to_string(scale) + " m)";
+      return out;
+    }
     for (Index d = 0; d < 6 * n; ++d) {
       const Index ri = r_index[sz(d)];
       if (ri < 0) continue;

@@ -29,6 +29,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace fdem {
@@ -48,6 +49,7 @@ struct CompatibilityResult {
   bool solved = false;             // false: the solve failed (non-finite or runaway values)
   double max_change = 0.0;         // largest |ΔU| of a translation (m)
   double max_coupled_change = 0.0; // largest |U_c^t − U_c| (m)
+  std::string failure;             // why the solve failed (empty when solved)
 };
 
 // Corrects (N,3) displacement/rotation-vector/velocity/angular-velocity fields in place.

@@ -930,9 +930,10 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
     in.target_displacement.row(static_cast<Index>(k)) = targets[k].first.transpose();
     in.target_velocity.row(static_cast<Index>(k)) = targets[k].second.transpose();
   }
+  if (in.coupled.empty()) return; // no new DE is coupled: nothing to put on a face
   const CompatibilityResult r = correct_compatibility(in, u, theta, v, w);
   if (!r.solved) {
-    log::warn("compatibility correction skipped: the solve gave no finite bounded correction");
+    log::warn("compatibility correction skipped: ", r.failure);
     return;
   }
   std::vector<Quat> q(static_cast<std::size_t>(n));

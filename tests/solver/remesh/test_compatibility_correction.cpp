@@ -157,3 +157,31 @@ TEST(CompatibilityCorrection, SphereWithoutBeamsNeitherStopsTheCorrectionNorMove
             1e-9 * a.theta.cwiseAbs().maxCoeff());
   EXPECT_EQ(b.u.bottomRows(2), loose_before);
 }
+
+// The correction is scale-free: the same lattice ten times smaller, with the same
+// prescribed changes (in metres), moves the DEs by the same translations and rotates them
+// ten times more. Its runaway guard compares rotations over the beam length, not in
+// metres: comparing radians with the µm of the prescribed changes refused 5 % of the
+// Kalthoff events, whose rotation corrections are ~1e-3 rad.
+TEST(CompatibilityCorrection, ScaleFreeAndRotationsAreNoRunaway) {
+  const double r = 1e-3;
+  const Lattice big = lattice(6, 4, 4, r), small = lattice(6, 4, 4, r / 10);
+  Transferred a = setup(big, r), b = setup(small, r / 10);
+  // The same prescribed changes on both (setup draws them from the same stream).
+  for (std::size_t c = 0; c < a.in.coupled.size(); ++c) {
+    const Index p = a.in.coupled[c];
+    const Vec3 change = a.in.target_displacement.row(static_cast<Index>(c)) - a.u.row(p);
+    b.in.target_displacement.row(static_cast<Index>(c)) = b.u.row(p) + change.transpose();
+  }
+  const MatX3d ua = a.u, ta = a.theta, ub = b.u, tb = b.theta;
+  const CompatibilityResult ra = correct_compatibility(a.in, a.u, a.theta, a.v, a.w);
+  const CompatibilityResult rb = correct_compatibility(b.in, b.u, b.theta, b.v, b.w);
+  ASSERT_TRUE(ra.solved) << ra.failure;
+  ASSERT_TRUE(rb.solved) << rb.failure;
+  const MatX3d du_a = a.u - ua, du_b = b.u - ub, dt_a = a.theta - ta, dt_b = b.theta - tb;
+  std::printf("largest rotation change: %.3g rad at r = 1 mm, %.3g rad at r = 0.1 mm\n",
+              dt_a.cwiseAbs().maxCoeff(), dt_b.cwiseAbs().maxCoeff());
+  EXPECT_GT(dt_b.cwiseAbs().maxCoeff(), 1e3 * ra.max_coupled_change); // the old guard's trap
+  EXPECT_LT((du_a - du_b).cwiseAbs().maxCoeff(), 1e-6 * du_a.cwiseAbs().maxCoeff());
+  EXPECT_LT((10.0 * dt_a - dt_b).cwiseAbs().maxCoeff(), 1e-6 * dt_b.cwiseAbs().maxCoeff());
+}
