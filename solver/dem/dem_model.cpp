@@ -84,12 +84,16 @@ DemModel::DemModel(const MatX3d& position, const Eigen::VectorXd& radius, const 
   if (params_.contact) {
     ContactLaw& law = params_.contact_law;
     if (law.normal == ContactLaw::Normal::linear && law.stiffness == 0.0) {
-      if (beams_.size() == 0)
-        throw_input("DEM model: contact stiffness 0 means 'from the beams' but there are no "
-                    "beams; set the contact stiffness (N/m)");
-      double sum = 0.0;
-      for (const BeamStiffness& k : beams_.stiffness) sum += k.axial;
-      law.stiffness = sum / static_cast<double>(beams_.size());
+      if (beams_.size() == 0) {
+        // No beams to average (a small DE region bonded with a fixed gap factor): the
+        // axial stiffness of a beam between two spheres of the mean radius in contact.
+        const double r = radius.mean();
+        law.stiffness = beam_stiffness(make_beam_section(params_.beam, r, r, 2.0 * r)).axial;
+      } else {
+        double sum = 0.0;
+        for (const BeamStiffness& k : beams_.stiffness) sum += k.axial;
+        law.stiffness = sum / static_cast<double>(beams_.size());
+      }
     }
     contact_model_ = ContactModel(law);
   }

@@ -93,6 +93,11 @@ void DeSection::declare(Section<DeSection>& s) {
   s.boolean("lever_arm", &DeSection::lever_arm, true,
             "couple the DE's point on the FE face (v + omega x d) instead of its centre "
             "(eq. 24 exactly: false)");
+  s.choice("bond_rule", &DeSection::bond_rule, "calibrated", {"calibrated", "coordination"},
+           "bond gap factor of the parts an extend event packs: calibrated (the calibration "
+           "entry's, the rule its E_mu and r_mu were fitted with) or coordination (the largest "
+           "of the regions so far, each of which reaches the recipe's mean coordination); new "
+           "regions always follow the coordination rule");
 }
 
 void RemeshSection::declare(Section<RemeshSection>& s) {

@@ -403,6 +403,14 @@ Simulation::Simulation(CaseFile c, fs::path case_dir)
                   "; run: calibrate --E ", m.young, " --nu ", m.poisson, " --recipe ", d.recipe,
                   " --nu-mu ", d.nu_mu, " --cache ", cache_path.string());
     coordination_target_ = cal->recipe.coordination_target;
+    calibrated_gap_factor_ = cal->bond_gap_factor;
+    if (c_.remesh.enabled && c_.remesh.coalescence == "extend" && d.bond_rule == "calibrated" &&
+        !(calibrated_gap_factor_ >= 0.0))
+      throw_input("de.bond_rule: calibrated, but the calibration entry ", key,
+                  " has no bond gap factor; recalibrate (calibrate --E ", m.young, " --nu ",
+                  m.poisson, " --recipe ", d.recipe,
+                  " --cache NEW.h5) or set de.bond_rule: "
+                  "coordination");
     de_params_.density = m.density; // replaced per particle (automatic density)
     de_params_.beam = BeamMaterial{cal->E_mu, cal->nu_mu, cal->r_mu};
     de_params_.contact = d.contact;
@@ -582,12 +590,22 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   std::optional<PackedRegion> packed;
   try {
     CookConfig cook = cook_config(pack_seed_++);
-    // Extending a region: the new part is bonded with the gap factor of the packings
-    // before it, inside and across the junction ("the same rule as inside"); a small new
-    // part alone could not reach the target coordination (its surface dominates), and the
-    // junction bonds supply what its wall layer lacks.
-    if (!repack && !merged.empty() && bond_gap_factor_ > 0.0)
-      cook.bond_gap_factor = bond_gap_factor_;
+    // Extending a region: the new part is bonded to it across the junction, its other
+    // walls coupled. With `calibrated` (the default) the part takes the calibration's own
+    // gap factor, so its bulk is the calibrated lattice; reusing the largest ε of the
+    // packings so far (`coordination`: a small first region's, raised by its free walls)
+    // pushed a large part's bulk to Z ≈ 8.5 and the Kalthoff events' energy jumps up to
+    // 7 % (under 1.3 % calibrated). Either way a small part need not reach the target
+    // coordination alone (its surface dominates): the junction bonds supply what its wall
+    // layer lacks. New and repacked regions keep the coordination rule, which also refuses
+    // parts too thin for the particles (with a fixed ε a one-DE-wide column of the notched
+    // plate packed as unbonded rubble).
+    if (!repack && !merged.empty()) {
+      if (c_.de.bond_rule == "calibrated")
+        cook.bond_gap_factor = calibrated_gap_factor_;
+      else if (bond_gap_factor_ > 0.0)
+        cook.bond_gap_factor = bond_gap_factor_;
+    }
     try {
       packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
                            initial ? "de.initial_region" : "substitution");

@@ -132,8 +132,9 @@ private:
   FaceAdjacency adjacency_;
   Index fe_active_ = 0;
   DemParameters de_params_;
-  double coordination_target_ = 6.2; // of the calibration recipe
-  double bond_gap_factor_ = 0.0;     // ε of the region packings so far (largest), for extensions
+  double coordination_target_ = 6.2;   // of the calibration recipe
+  double calibrated_gap_factor_ = 0.0; // ε of the calibration entry (extensions, de.bond_rule)
+  double bond_gap_factor_ = 0.0;       // ε of the region packings so far (largest), for extensions
   std::unique_ptr<SubstitutionCriterion> criterion_;
   std::unique_ptr<DemModel> de_;
   std::vector<Index> de_bc_index_;  // per case BC: index in the DEM, or −1

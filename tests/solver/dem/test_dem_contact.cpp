@@ -184,6 +184,20 @@ TEST(DemContact, PairLawRepelsOnlyAndDissipates) {
   }
 }
 
+// Without a single beam (a small DE region bonded with a fixed gap factor) the automatic
+// contact stiffness is that of a beam between two touching spheres of the mean radius:
+// the value the average over beams of such spheres gives.
+TEST(DemContact, AutomaticStiffnessWithoutBeamsIsThatOfAMeanBeam) {
+  const auto c = test::chain(2, kRadius); // equal spheres in contact, bonded
+  DemParameters params = test::default_parameters();
+  params.contact = true;
+  const DemModel bonded(c.position, c.radius, c.pairs, params);
+  const DemModel loose(c.position, c.radius, MatX2i(0, 2), params);
+  EXPECT_EQ(loose.num_beams(), 0);
+  EXPECT_NEAR(loose.contact_model().law().stiffness, bonded.contact_model().law().stiffness,
+              1e-12 * bonded.contact_model().law().stiffness);
+}
+
 // A crack under compression: the contact carries the load across it. Chain 0–1–2 with the
 // beam 1–2 broken; pushing 2 towards the clamped 0 by Δ compresses beam 0–1 by u and the
 // contact by δ = Δ − u, with k_c δ = k_a u at rest.

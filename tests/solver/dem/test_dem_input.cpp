@@ -97,13 +97,6 @@ TEST(DemModelInput, BadInputThrowsOneClearInputError) {
   bad.contact = true;
   bad.contact_law.restitution = 0.0;
   expect_input_error(build(l.position, l.radius, l.pairs, bad), "restitution");
-  expect_input_error(build(l.position, l.radius, MatX2i(0, 2),
-                           [&] {
-                             DemParameters p = ok;
-                             p.contact = true;
-                             return p;
-                           }()),
-                     "no beams");
 
   DemModel model(l.position, l.radius, l.pairs, ok);
   expect_input_error(
