@@ -2,7 +2,9 @@
 // momentum across an event, a substitution inside a uniformly moving body changes
 // nothing, both coalescence modes on a two-event case, and the reduced notched plate
 // (data/cases/small/02_notched_plate.yaml) reaches its expected outcome.
+#include "calibrate/reference_block.hpp"
 #include "shared/config/parameters.hpp"
+#include "shared/io/calibration_cache.hpp"
 #include "shared/io/h5.hpp"
 #include "solver/common/state_archive.hpp"
 #include "solver/remesh/field_transfer.hpp"
@@ -239,6 +241,58 @@ TEST(RemeshEvent, ExtendJunctionBeamsStartWithTheFeStrainAlongThem) {
               strain, err_junction, err_inside);
   ASSERT_GT(strain, 1e-4); // the block is strained
   EXPECT_LT(err_junction, 1.5 * err_inside + 0.05 * strain);
+}
+
+// Largest relative gap (|x_i − x_j| / (r_i + r_j) − 1, reference positions) of the beams
+// with both ends in [first, last).
+double largest_gap(const DemModel& de, Index first, Index last) {
+  const MatX3d& x = de.particles().reference;
+  const Eigen::VectorXd& r = de.particles().radius;
+  double g = 0.0;
+  for (Index b = 0; b < de.num_beams(); ++b) {
+    const Index i = de.beams().pairs(b, 0), j = de.beams().pairs(b, 1);
+    if (i < first || j >= last) continue;
+    g = std::max(g, (x.row(i) - x.row(j)).norm() / (r[i] + r[j]) - 1.0);
+  }
+  return g;
+}
+
+// An extension part is bonded by the calibration entry's gap factor (de.bond_rule
+// calibrated, the default), not by the one a small first region needed to reach the
+// coordination target through its walls (de.bond_rule coordination reuses that one).
+TEST(RemeshEvent, ExtensionPartsAreBondedByTheCalibratedGapFactor) {
+  const CaseFile base = block_case("extend");
+  const CalibrationCache cache =
+      CalibrationCache::open(fs::path(FDEM_DATA_DIR) / base.de.calibration_cache);
+  const auto entry =
+      cache.find(calibration_key(calibration::recipe_by_name(base.de.recipe), base.de.nu_mu,
+                                 base.material.young, base.material.poisson));
+  ASSERT_TRUE(entry.has_value());
+  double gap_first = 0.0;
+  for (const std::string rule : {"calibrated", "coordination"}) {
+    CaseFile c = base;
+    c.de.bond_rule = rule;
+    Simulation sim(c, fs::path(FDEM_DATA_DIR));
+    const double dt = sim.stable_step();
+    sim.start(dt);
+    sim.substitute_now(elements_in(sim, 0.0, 0.02), dt); // 40 x 40 x 20 mm, r = 2.5 mm
+    const Index n_first = sim.de()->num_particles();
+    gap_first = largest_gap(*sim.de(), 0, n_first);
+    sim.start(sim.stable_step());
+    sim.substitute_now(elements_in(sim, 0.02, 0.06), sim.stable_step());
+    const Index n = sim.de()->num_particles();
+    const double gap_new = largest_gap(*sim.de(), n_first, n);
+    std::printf("%s: first region bonded up to a gap of %.4f, extension part up to %.4f "
+                "(calibrated %.4f)\n",
+                rule.c_str(), gap_first, gap_new, entry->bond_gap_factor);
+    if (rule == "calibrated") {
+      EXPECT_LE(gap_new, entry->bond_gap_factor * (1 + 1e-12));
+      EXPECT_GT(gap_new, 0.9 * entry->bond_gap_factor);
+    } else {
+      EXPECT_GT(gap_new, 1.2 * entry->bond_gap_factor);
+    }
+  }
+  EXPECT_GT(gap_first, 1.2 * entry->bond_gap_factor); // the walls of the thin first region
 }
 
 // A checkpoint taken after an extend event (its junction beams relaxed off their
