@@ -193,15 +193,22 @@ CaseFile pulled_block() {
   return c;
 }
 
-TEST(RemeshEvent, ExtendJunctionBeamsStartWithTheFeStrainAlongThem) {
-  Simulation sim(pulled_block(), fs::path(FDEM_DATA_DIR));
+// Pulls the block 40 steps, makes its lower half (z < 0.04) DE, and runs `steps` more
+// steps coupled; returns the step.
+double lower_half_substituted(Simulation& sim, int steps) {
   double dt = sim.stable_step();
   sim.start(dt);
   for (int k = 0; k < 40; ++k) sim.step(dt);
   sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
   dt = sim.stable_step();
   sim.start(dt);
-  for (int k = 0; k < 150; ++k) sim.step(dt);
+  for (int k = 0; k < steps; ++k) sim.step(dt);
+  return dt;
+}
+
+TEST(RemeshEvent, ExtendJunctionBeamsStartWithTheFeStrainAlongThem) {
+  Simulation sim(pulled_block(), fs::path(FDEM_DATA_DIR));
+  lower_half_substituted(sim, 150);
   const Index n_old = sim.de()->num_particles();
   const std::vector<Index> fresh = elements_in(sim, 0.04, 0.06);
   // The FE strain at each new DE's place, read before the elements go.
@@ -300,13 +307,7 @@ TEST(RemeshEvent, ExtensionPartsAreBondedByTheCalibratedGapFactor) {
 TEST(RemeshEvent, StateAfterAnExtendEventRestoresBitwise) {
   const CaseFile c = pulled_block();
   Simulation sim(c, fs::path(FDEM_DATA_DIR));
-  double dt = sim.stable_step();
-  sim.start(dt);
-  for (int k = 0; k < 40; ++k) sim.step(dt);
-  sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
-  dt = sim.stable_step();
-  sim.start(dt);
-  for (int k = 0; k < 100; ++k) sim.step(dt);
+  double dt = lower_half_substituted(sim, 100);
   sim.substitute_now(elements_in(sim, 0.04, 0.06), dt);
   dt = sim.stable_step();
   sim.start(dt);
