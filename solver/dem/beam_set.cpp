@@ -30,12 +30,9 @@ BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
       throw_input("bond ", b, " = (", i, ", ", j, "): particle index out of range [0, ", np, ")");
     if (i >= j) throw_input("bond ", b, " = (", i, ", ", j, "): pairs must have i < j");
     const Vec3 xi = position.row(i).transpose(), xj = position.row(j).transpose();
-    const double length = (xj - xi).norm();
-    if (!(length > 0.0)) throw_input("bond ", b, " = (", i, ", ", j, "): the two centres coincide");
-    set.section[b] = make_beam_section(material, radius[i], radius[j], length);
-    set.stiffness[b] = beam_stiffness(set.section[b]);
-    set.ends[b] = bond_beam(xi, orientation[i], xj, orientation[j]);
-    set.contact_distance[b] = std::min(radius[i] + radius[j], length);
+    if (!((xj - xi).norm() > 0.0))
+      throw_input("bond ", b, " = (", i, ", ", j, "): the two centres coincide");
+    rebond_beam(set, b, xi, orientation[i], radius[i], xj, orientation[j], radius[j], material);
   }
   // Duplicates: sort a permutation by (i, j).
   std::vector<Index> order(nb);

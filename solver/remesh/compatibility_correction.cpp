@@ -106,7 +106,8 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
     for (Index d = 0; d < 6 * n; ++d) {
       const Index ri = r_index[sz(d)];
       if (ri < 0) continue;
-      (d % 6 < 3 ? max_t : max_r) = std::max(d % 6 < 3 ? max_t : max_r, std::abs(dur[ri]));
+      double& largest = d % 6 < 3 ? max_t : max_r;
+      largest = std::max(largest, std::abs(dur[ri]));
     }
     if (max_t > 1e3 * scale || max_r * length > 1e3 * scale) {
       out.failure = "the correction ran away (translations up to " + std::to_string(max_t) +
@@ -114,6 +115,7 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
                     " rad, against prescribed changes up to " + std::to_string(scale) + " m)";
       return out;
     }
+    out.max_change = max_t;
     for (Index d = 0; d < 6 * n; ++d) {
       const Index ri = r_index[sz(d)];
       if (ri < 0) continue;
@@ -122,7 +124,6 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
       if (a < 3) {
         displacement(p, a) += dur[ri];
         velocity(p, a) += dvr[ri];
-        out.max_change = std::max(out.max_change, std::abs(dur[ri]));
       } else {
         rotation(p, a - 3) += dur[ri];
         angular_velocity(p, a - 3) += dvr[ri];
