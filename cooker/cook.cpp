@@ -80,8 +80,12 @@ std::string config_text(const CookConfig& c) {
   os << "overlap_tolerance: " << c.overlap_tolerance << '\n'
      << "max_sweeps: " << c.max_sweeps << '\n'
      << "quality_samples: " << c.quality_samples << '\n'
-     << "wall_layer_factor: " << c.wall_layer_factor << '\n'
-     << "cooker_version: " << version() << '\n';
+     << "wall_layer_factor: " << c.wall_layer_factor << '\n';
+  if (c.around.fixed_radius.size() > 0 || !c.around.open_triangle.empty())
+    os << "fixed_spheres: " << c.around.fixed_radius.size() << '\n'
+       << "open_triangles: "
+       << std::count(c.around.open_triangle.begin(), c.around.open_triangle.end(), 1) << '\n';
+  os << "cooker_version: " << version() << '\n';
   return os.str();
 }
 
@@ -97,6 +101,15 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
   const cooker::ShellGeometry geometry(shell, "shell", &reoriented);
   if (reoriented)
     result.warnings.emplace_back("the shell was inside-out (negative volume); turned outward");
+  const cooker::Surroundings& around = config.around;
+  if (!around.open_triangle.empty() &&
+      static_cast<Index>(around.open_triangle.size()) != geometry.num_triangles())
+    throw_input("open triangles: ", around.open_triangle.size(), " flags for a shell of ",
+                geometry.num_triangles(), " triangles (allowed: one per triangle, or none)");
+  if (around.fixed_position.rows() != around.fixed_radius.size() ||
+      (around.fixed_radius.size() > 0 && !(around.fixed_radius.array() > 0.0).all()))
+    throw_input("fixed spheres: ", around.fixed_position.rows(), " centres and ",
+                around.fixed_radius.size(), " radii (allowed: as many, all radii > 0)");
 
   const RadiusDistribution& law = config.radii;
   const double r_mean = law.mean_radius(), r_max = law.r_max();
@@ -164,6 +177,14 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
       part[k] = cell_volume * deep / 8.0;
     }
     for (double v : part) effective_volume += v;
+    // Behind an open triangle lie the fixed spheres' own wall layer, which the new spheres
+    // fill: no layer of their own is taken off there.
+    for (Index t = 0; t < geometry.num_triangles(); ++t)
+      if (config.around.open(t))
+        effective_volume += layer * 0.5 *
+                            (geometry.corner(t, 1) - geometry.corner(t, 0))
+                                .cross(geometry.corner(t, 2) - geometry.corner(t, 0))
+                                .norm();
   }
   auto n =
       static_cast<Index>(std::llround(config.volume_fraction * effective_volume / mean_volume));
@@ -191,7 +212,9 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
             grid.h * Vec3(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
         if (grid.label[c] == cooker::CellLabel::boundary) {
           const auto cl = query.closest(p, reach);
-          if (!cl.found || !cl.inside || cl.distance < ri) continue;
+          const double clearance =
+              around.open(cl.triangle) ? cooker::Surroundings::open_clearance * ri : ri;
+          if (!cl.found || !cl.inside || cl.distance < clearance) continue;
         }
         position.row(i) = p.transpose();
         radius[i] = ri;
@@ -224,7 +247,8 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
            std::log(first_overlap / std::max(ov, config.overlap_tolerance)) /
                std::log(first_overlap / config.overlap_tolerance));
   };
-  cooker::RelaxStats relax = cooker::relax_packing(position, radius, grid, geometry, rs);
+  cooker::RelaxStats relax =
+      cooker::relax_packing(position, radius, grid, geometry, rs, config.around);
   // Spheres jammed where the part is thinner than they are (a sliver between a slot and an
   // element face, a sharp re-entrant corner) keep the relaxation from converging however
   // long it runs (the largest overlap stays at 10–20 % of r): the worst few are removed
@@ -233,7 +257,7 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
   Index removed = 0;
   for (int round = 0; !relax.converged && round < 8; ++round) {
     std::vector<double> per;
-    cooker::measure_overlaps(position, radius, grid, geometry, &per);
+    cooker::measure_overlaps(position, radius, grid, geometry, &per, config.around);
     const double worst = *std::max_element(per.begin(), per.end());
     const double cut = std::max(config.overlap_tolerance, 0.5 * worst);
     std::vector<Index> keep;
@@ -252,7 +276,7 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
     n = position.rows();
     removed += drop;
     const int sweeps_before = relax.sweeps;
-    relax = cooker::relax_packing(position, radius, grid, geometry, rs);
+    relax = cooker::relax_packing(position, radius, grid, geometry, rs, config.around);
     relax.sweeps += sweeps_before;
   }
   if (removed > 0)

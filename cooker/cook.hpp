@@ -59,6 +59,11 @@ struct CookConfig {
   // it were offset inward by κ r̄ and filled at bulk density (measured,
   // bench/cooker).
   double wall_layer_factor = 0.42;
+  // Spheres to pack against (cooker::Surroundings, relaxation.hpp): fixed ones, and the
+  // shell triangles they lie behind, one flag per triangle of the shell (or none). Used by
+  // the solver's extend events, so the new part interlocks with the old DEs at the junction
+  // as the inside of a packing does. The volume behind open triangles takes no wall layer.
+  cooker::Surroundings around;
   int threads = 0; // > 0: exactly that many; ≤ 0: automatic, 1 for small loops and up to the
                    // cores idle at the start for large ones. Never changes the result.
   // Called now and then with a phase name ("grid", "seeding", "relaxation",

@@ -34,8 +34,9 @@ struct State {
   Index n = 0;
   std::vector<double> xr; // x, y, z, r of each sphere: one load brings a neighbour
   std::vector<double> v, f, x_ref;
-  std::vector<Index> id;   // caller's index of each (cell-sorted) sphere
-  std::vector<Index> cell; // CellGrid cell, for the wall lists
+  std::vector<Index> id;            // caller's index of each (cell-sorted) sphere
+  std::vector<std::uint8_t> frozen; // a fixed sphere (Surroundings), after the moving ones
+  std::vector<Index> cell;          // CellGrid cell, for the wall lists
   Vec3 sort_origin;
   double sort_h = 0.0;
   // Cells searched each way (sort_h · sort_reach ≥ the cut-off): 1, with 27
@@ -90,6 +91,7 @@ void rebuild(State& s, const CellGrid& grid, const ShellGeometry& geometry, doub
   permute(s.xr, order, 4);
   permute(s.v, order, 3);
   permute(s.id, order, 1);
+  permute(s.frozen, order, 1);
   permute(s.sort_cell, order, 1);
   s.cell.resize(n);
   s.x_ref.resize(3 * n);
@@ -108,6 +110,10 @@ void rebuild(State& s, const CellGrid& grid, const ShellGeometry& geometry, doub
     auto& nbl = nb_part[ch];
     auto& wl = wall_part[ch];
     for (Index i = ch * chunk; i < std::min(n, (ch + 1) * chunk); ++i) {
+      if (s.frozen[i]) { // moves not, so needs no lists of its own
+        nb_count[i] = wall_count[i] = 0;
+        continue;
+      }
       const double xi = s.xr[4 * i], yi = s.xr[4 * i + 1], zi = s.xr[4 * i + 2],
                    ri = s.xr[4 * i + 3];
       const Index c = s.sort_cell[i];
@@ -159,33 +165,49 @@ void rebuild(State& s, const CellGrid& grid, const ShellGeometry& geometry, doub
   }
 }
 
+// How far from the wall a sphere's centre must stay: its radius, or at an open triangle only
+// a clearance.
+double wall_radius(const Surroundings& around, const WallContact& c, double r) {
+  return around.open(c.triangle) ? Surroundings::open_clearance * r : r;
+}
+
 } // namespace
 
 RelaxStats relax_packing(MatX3d& position, const Eigen::VectorXd& radius, const CellGrid& grid,
-                         const ShellGeometry& geometry, const RelaxSettings& settings) {
-  const Index n = position.rows();
-  const int threads = threads_for(n, settings.threads);
+                         const ShellGeometry& geometry, const RelaxSettings& settings,
+                         const Surroundings& around) {
+  const Index n_move = position.rows(), n_fixed = around.fixed_radius.size();
+  const Index n = n_move + n_fixed;
+  const int threads = threads_for(n_move, settings.threads);
   RelaxStats stats;
-  if (n == 0) {
+  if (n_move == 0) {
     stats.converged = true;
     return stats;
   }
-  FDEM_ASSERT(radius.size() == n);
+  FDEM_ASSERT(radius.size() == n_move && around.fixed_position.rows() == n_fixed);
+  FDEM_ASSERT(around.open_triangle.empty() ||
+              static_cast<Index>(around.open_triangle.size()) == geometry.num_triangles());
   FDEM_ASSERT(grid.h >= 2.0 * radius.maxCoeff() + settings.skin * (1.0 - 1e-12));
   FDEM_ASSERT(grid.band >= radius.maxCoeff() + settings.skin * (1.0 - 1e-12));
+  const double r_max =
+      n_fixed > 0 ? std::max(radius.maxCoeff(), around.fixed_radius.maxCoeff()) : radius.maxCoeff();
 
   State s;
   s.n = n;
   s.xr.resize(4 * n);
+  s.frozen.assign(n, 0);
   for (Index i = 0; i < n; ++i) {
-    for (int k = 0; k < 3; ++k) s.xr[4 * i + k] = position(i, k);
-    s.xr[4 * i + 3] = radius[i];
+    const bool fixed = i >= n_move;
+    for (int k = 0; k < 3; ++k)
+      s.xr[4 * i + k] = fixed ? around.fixed_position(i - n_move, k) : position(i, k);
+    s.xr[4 * i + 3] = fixed ? around.fixed_radius[i - n_move] : radius[i];
+    s.frozen[i] = fixed ? 1 : 0;
   }
   s.v.assign(3 * n, 0.0);
   s.f.assign(3 * n, 0.0);
   s.id.resize(n);
   s.sort_origin = grid.origin;
-  s.sort_h = (2.0 * radius.maxCoeff() + settings.skin) / double(s.sort_reach);
+  s.sort_h = (2.0 * r_max + settings.skin) / double(s.sort_reach);
   for (int k = 0; k < 3; ++k)
     s.sort_dims[k] = static_cast<Index>(std::ceil(grid.dims[k] * grid.h / s.sort_h)) + 1;
   std::iota(s.id.begin(), s.id.end(), Index{0});
@@ -221,6 +243,10 @@ RelaxStats relax_packing(MatX3d& position, const Eigen::VectorXd& radius, const 
       double p = 0, ff = 0, vv = 0, ov = 0, wov = 0;
       const Index i1 = std::min(n, (b + 1) * block_size);
       for (Index i = b * block_size; i < i1; ++i) {
+        if (s.frozen[i]) {
+          for (int k = 0; k < 3; ++k) s.f[3 * i + k] = 0.0;
+          continue;
+        }
         const double* __restrict xr = s.xr.data();
         const int* __restrict nb = s.nb.data();
         const double xi = xr[4 * i], yi = xr[4 * i + 1], zi = xr[4 * i + 2], ri = xr[4 * i + 3];
@@ -248,7 +274,8 @@ RelaxStats relax_packing(MatX3d& position, const Eigen::VectorXd& radius, const 
         if (w1 > w0)
           for_each_wall_contact(geometry, xi3, s.wall_triangle.data() + w0, w1 - w0, ri,
                                 [&](const WallContact& c) {
-                                  const double delta = ri - c.depth;
+                                  const double delta = wall_radius(around, c, ri) - c.depth;
+                                  if (delta <= 0.0) return;
                                   fi += delta * c.inward;
                                   wov = std::max(wov, delta / ri);
                                 });
@@ -304,6 +331,7 @@ RelaxStats relax_packing(MatX3d& position, const Eigen::VectorXd& radius, const 
       double moved2 = 0.0;
       const Index i1 = std::min(n, (b + 1) * block_size);
       for (Index i = b * block_size; i < i1; ++i) {
+        if (s.frozen[i]) continue;
         double step[3], v[3];
         for (int k = 0; k < 3; ++k) {
           const double vk = s.v[3 * i + k], fk = s.f[3 * i + k];
@@ -331,24 +359,33 @@ RelaxStats relax_packing(MatX3d& position, const Eigen::VectorXd& radius, const 
   }
 
   for (Index i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) position(s.id[i], k) = s.xr[4 * i + k];
+    if (!s.frozen[i])
+      for (int k = 0; k < 3; ++k) position(s.id[i], k) = s.xr[4 * i + k];
   return stats;
 }
 
 OverlapStats measure_overlaps(const MatX3d& position, const Eigen::VectorXd& radius,
                               const CellGrid& grid, const ShellGeometry& geometry,
-                              std::vector<double>* per_sphere) {
+                              std::vector<double>* per_sphere, const Surroundings& around) {
   OverlapStats out;
-  const Index n = position.rows(), nc = grid.num_cells();
-  if (per_sphere) per_sphere->assign(static_cast<std::size_t>(n), 0.0);
+  const Index n_move = position.rows(), nc = grid.num_cells();
+  const Index n = n_move + around.fixed_radius.size();
+  const auto at = [&](Index i) -> Vec3 {
+    return i < n_move ? Vec3(position.row(i).transpose())
+                      : Vec3(around.fixed_position.row(i - n_move).transpose());
+  };
+  const auto rad = [&](Index i) {
+    return i < n_move ? radius[i] : around.fixed_radius[i - n_move];
+  };
+  if (per_sphere) per_sphere->assign(static_cast<std::size_t>(n_move), 0.0);
   const auto note = [&](Index i, double rel) {
-    if (per_sphere) {
+    if (per_sphere && i < n_move) {
       double& v = (*per_sphere)[static_cast<std::size_t>(i)];
       v = std::max(v, rel);
     }
   };
   std::vector<Index> cell(n), start(nc + 1, 0), order(n);
-  for (Index i = 0; i < n; ++i) cell[i] = grid.cell_of(position.row(i).transpose());
+  for (Index i = 0; i < n; ++i) cell[i] = grid.cell_of(at(i));
   for (Index i = 0; i < n; ++i) ++start[cell[i] + 1];
   for (Index c = 0; c < nc; ++c) start[c + 1] += start[c];
   std::vector<Index> fill(start.begin(), start.end() - 1);
@@ -356,8 +393,8 @@ OverlapStats measure_overlaps(const MatX3d& position, const Eigen::VectorXd& rad
   double sum = 0.0;
   std::vector<Index> tris;
   for (Index i = 0; i < n; ++i) {
-    const Vec3 xi = position.row(i).transpose();
-    const double ri = radius[i];
+    const Vec3 xi = at(i);
+    const double ri = rad(i);
     const auto c = grid.coords(xi);
     for (Index z = std::max<Index>(c[2] - 1, 0); z <= std::min(c[2] + 1, grid.dims[2] - 1); ++z)
       for (Index y = std::max<Index>(c[1] - 1, 0); y <= std::min(c[1] + 1, grid.dims[1] - 1); ++y)
@@ -366,10 +403,10 @@ OverlapStats measure_overlaps(const MatX3d& position, const Eigen::VectorXd& rad
           const Index cc = grid.index(x, y, z);
           for (Index k = start[cc]; k < start[cc + 1]; ++k) {
             const Index j = order[k];
-            if (j <= i) continue;
-            const double delta = ri + radius[j] - (xi - position.row(j).transpose()).norm();
+            if (j <= i || (i >= n_move && j >= n_move)) continue;
+            const double delta = ri + rad(j) - (xi - at(j)).norm();
             if (delta <= 0.0) continue;
-            const double rel = delta / std::min(ri, radius[j]);
+            const double rel = delta / std::min(ri, rad(j));
             out.max_pair = std::max(out.max_pair, rel);
             note(i, rel);
             note(j, rel);
@@ -378,12 +415,14 @@ OverlapStats measure_overlaps(const MatX3d& position, const Eigen::VectorXd& rad
           }
         }
     const Index ci = grid.cell_of(xi);
-    if (grid.label[ci] == CellLabel::boundary) {
+    if (i < n_move && grid.label[ci] == CellLabel::boundary) {
       const Index k0 = grid.near_offset[ci], k1 = grid.near_offset[ci + 1];
       for_each_wall_contact(geometry, xi, grid.near_triangle.data() + k0, k1 - k0, ri,
                             [&](const WallContact& w) {
-                              out.max_wall = std::max(out.max_wall, (ri - w.depth) / ri);
-                              note(i, (ri - w.depth) / ri);
+                              const double rel = (wall_radius(around, w, ri) - w.depth) / ri;
+                              if (rel <= 0.0) return;
+                              out.max_wall = std::max(out.max_wall, rel);
+                              note(i, rel);
                             });
     }
   }

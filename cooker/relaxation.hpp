@@ -17,10 +17,28 @@
 #include "cooker/cell_grid.hpp"
 #include "cooker/shell_geometry.hpp"
 
+#include <cstdint>
 #include <functional>
 #include <vector>
 
 namespace fdem::cooker {
+
+// What a packing is made against besides the shell's walls: spheres that stay where they
+// are (the DEs of a region being extended, behind some of the shell's faces), and the shell
+// triangles they lie behind. An open triangle holds a moving sphere's centre inside (by
+// open_clearance · r) but not its surface, so the spheres nest into the fixed ones as inside
+// a packing instead of lining up on a wall. Fixed spheres have no wall contacts, and
+// overlaps among them are not the packing's.
+struct Surroundings {
+  MatX3d fixed_position;                   // (F, 3)
+  Eigen::VectorXd fixed_radius;            // (F)
+  std::vector<std::uint8_t> open_triangle; // per shell triangle, or empty: none open
+  static constexpr double open_clearance = 0.05;
+
+  bool open(Index t) const {
+    return !open_triangle.empty() && open_triangle[static_cast<std::size_t>(t)] != 0;
+  }
+};
 
 struct RelaxSettings {
   double overlap_tolerance = 0.01; // relative to the (smaller) radius
@@ -44,8 +62,10 @@ struct RelaxStats {
 // position: (N,3), moved in place; radius: (N). The grid must have h ≥
 // 2 r_max + skin and band ≥ r_max + skin (so its near-triangle lists hold every
 // triangle a sphere can touch before the next list rebuild).
+// Fixed spheres may lie outside the grid (their cells are clamped onto its edge).
 RelaxStats relax_packing(MatX3d& position, const Eigen::VectorXd& radius, const CellGrid& grid,
-                         const ShellGeometry& geometry, const RelaxSettings& settings);
+                         const ShellGeometry& geometry, const RelaxSettings& settings,
+                         const Surroundings& around = {});
 
 // Largest relative overlaps of a packing, by the same rules (for reports and
 // tests): pairs within the grid's neighbourhood and wall contacts from the
@@ -59,6 +79,7 @@ struct OverlapStats {
 // in (a pair counts for both spheres).
 OverlapStats measure_overlaps(const MatX3d& position, const Eigen::VectorXd& radius,
                               const CellGrid& grid, const ShellGeometry& geometry,
-                              std::vector<double>* per_sphere = nullptr);
+                              std::vector<double>* per_sphere = nullptr,
+                              const Surroundings& around = {});
 
 } // namespace fdem::cooker

@@ -17,9 +17,10 @@
 namespace fdem::cooker {
 
 struct WallContact {
-  Vec3 point;   // on the surface
-  double depth; // signed distance from the centre to `point`, > 0 inside
-  Vec3 inward;  // unit direction the wall pushes the centre along
+  Vec3 point;     // on the surface
+  double depth;   // signed distance from the centre to `point`, > 0 inside
+  Vec3 inward;    // unit direction the wall pushes the centre along
+  Index triangle; // one triangle holding the contact's feature
 };
 
 // Calls on_contact(const WallContact&) for each local-minimum contact of the
@@ -72,7 +73,7 @@ void for_each_wall_contact(const ShellGeometry& g, const Vec3& x, const Index* c
     if (depth >= reach || (!in && h.tp.distance2 > nearest2)) continue;
     Vec3 inward = -normal; // a centre right on the surface
     if (dist > 0.0) inward = (in ? 1.0 : -1.0) / dist * away;
-    on_contact(WallContact{h.tp.point, depth, inward});
+    on_contact(WallContact{h.tp.point, depth, inward, h.triangle});
   }
 }
 

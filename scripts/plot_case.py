@@ -53,6 +53,29 @@ def crack_angle(mid, tip, r0, r1):
     return math.degrees(math.atan2(direction[1], direction[0])), len(sel)
 
 
+def crack_ray(mid, tip, r0, r1, half_width=15.0):
+    """The dominant direction of the damage seen from the tip: the peak of the midpoints'
+    bearing histogram (5-degree bins, smoothed over 15 degrees) in the window r0..r1, then
+    the line fit of crack_angle through the midpoints within half_width degrees of it (the
+    crack need not pass through the tip point itself: it starts at a corner of the notch).
+    Unlike the fit over the whole window, damage off the crack (below the notch, where
+    reflected waves meet) does not pull it; the fraction of the window's midpoints on the
+    ray says how much of the damage it is."""
+    d = mid[:, :2] - tip[None, :]
+    r = np.linalg.norm(d, axis=1)
+    sel = d[(r >= r0) & (r <= r1)]
+    if len(sel) < 3:
+        return None, 0, 0.0
+    bearing = np.degrees(np.arctan2(sel[:, 1], sel[:, 0]))
+    h, edges = np.histogram(bearing, bins=np.arange(-180.0, 180.1, 5.0))
+    smooth = h + np.roll(h, 1) + np.roll(h, -1)
+    peak = 0.5 * (edges[np.argmax(smooth)] + edges[np.argmax(smooth) + 1])
+    off = (bearing - peak + 180.0) % 360.0 - 180.0
+    on = sel[np.abs(off) <= half_width]
+    ang, n = crack_angle(on + tip[None, :], tip, r0, r1)
+    return ang, n, float(n) / len(sel)
+
+
 def tip_cluster(mid, tip, link, seed_radius):
     """Broken-beam midpoints connected to the tip: single linkage at distance `link`,
     starting from those within `seed_radius` of the tip."""
@@ -117,6 +140,10 @@ def main():
             out["crack_angle_deg"] = ang
             out["crack_points"] = n
             out["crack_cluster_size"] = int(len(cluster))
+            ang, n, share = crack_ray(cluster, tip, a.crack_window[0], a.crack_window[1])
+            out["crack_ray_angle_deg"] = ang
+            out["crack_ray_points"] = n
+            out["crack_ray_share"] = share
             # Crack-tip speed: per frame, the farthest midpoint of the crack connected to the
             # tip (damage elsewhere, e.g. where reflected waves meet, is not this crack).
             reach = []
@@ -192,6 +219,13 @@ def main():
                 ax.plot([tip[0], tip[0] + 0.04 * math.cos(ang)],
                         [tip[1], tip[1] + 0.04 * math.sin(ang)], "k--",
                         label=f"fit {out['crack_angle_deg']:.1f} deg")
+            if out.get("crack_ray_angle_deg") is not None:
+                ang = math.radians(out["crack_ray_angle_deg"])
+                ax.plot([tip[0], tip[0] + 0.04 * math.cos(ang)],
+                        [tip[1], tip[1] + 0.04 * math.sin(ang)], "b:",
+                        label=f"ray {out['crack_ray_angle_deg']:.1f} deg "
+                              f"({100 * out['crack_ray_share']:.0f} % of the points)")
+            if out.get("crack_angle_deg") is not None or out.get("crack_ray_angle_deg") is not None:
                 ax.legend()
             ax.set_aspect("equal")
             ax.set_title("broken beams and the crack-angle fit")

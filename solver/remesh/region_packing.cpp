@@ -9,7 +9,8 @@ namespace fdem {
 
 PackedRegion pack_region(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                          std::span<const Index> elements, const CookConfig& cook_config,
-                         double fe_density, const std::string& what) {
+                         double fe_density, const std::string& what,
+                         const std::function<bool(Index)>& open_across) {
   if (elements.empty()) throw_input(what, ": no element to fill");
   if (!(fe_density > 0.0)) throw_input(what, ": FE density ", fe_density, " (allowed > 0)");
   PackedRegion out;
@@ -22,7 +23,19 @@ PackedRegion pack_region(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                 out.boundary.nonmanifold_nodes.front(),
                 ", so their boundary is not a closed 2-manifold (allowed: face-connected parts)");
   for (const Index e : out.elements) out.volume += element_volume(mesh, e);
-  out.report = cook(out.boundary.shell, cook_config);
+  if (open_across) {
+    CookConfig c = cook_config;
+    const Index nt = out.boundary.shell.triangles.rows();
+    c.around.open_triangle.assign(static_cast<std::size_t>(nt), 0);
+    for (Index t = 0; t < nt; ++t) {
+      const SubsetFace& f = out.boundary.face_of(t);
+      if (f.outside_element >= 0 && open_across(f.outside_element))
+        c.around.open_triangle[static_cast<std::size_t>(t)] = 1;
+    }
+    out.report = cook(out.boundary.shell, c);
+  } else {
+    out.report = cook(out.boundary.shell, cook_config);
+  }
   out.packing = std::move(out.report.packing);
   out.report.packing = Packing{};
   out.density = automatic_density(fe_density * out.volume, out.packing.radius);

@@ -8,6 +8,7 @@
 #include "shared/mesh/boundary_shell.hpp"
 #include "shared/mesh/volume_mesh.hpp"
 
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -26,8 +27,11 @@ struct PackedRegion {
 // InputError (naming `what` and a node id) if the elements' boundary is not a 2-manifold
 // (elements touching only along an edge or at a corner): grow or split the set first.
 // Errors of the cooker (a region too thin for the particle size, ...) pass through.
+// open_across (optional): the boundary faces towards an element it holds are open to
+// cook.around's fixed spheres (an extend event's junction with the region it extends).
 PackedRegion pack_region(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                          std::span<const Index> elements, const CookConfig& cook, double fe_density,
-                         const std::string& what);
+                         const std::string& what,
+                         const std::function<bool(Index)>& open_across = {});
 
 } // namespace fdem

@@ -220,10 +220,11 @@ double fe_mechanical_energy(const FemModel& fe, FemState& fs) {
   return e;
 }
 
-// Junction bonds of the extend mode. Two packings meet at the junction with two flat wall
-// layers that hardly interlock: bonded with the packings' own gap ε alone, the junction was
-// crossed by 0.5–2e5 beams per m² on the Kalthoff case where a plane inside a packing is
-// crossed by 4–7e5, a weak plane where beams strain and break first. So the junction gets
+// Junction bonds of the extend mode. Even packed against the old DEs (the part's spheres
+// nest into the old wall layer, which itself was packed against a wall), fewer pairs cross
+// the junction within the packings' gap ε than cross a plane inside a packing; packed
+// against a wall, the junction was crossed by 0.5–2e5 beams per m² on the Kalthoff case
+// for 4–7e5 inside, a weak plane where beams strain and break first. So the junction gets
 // the density of a plane inside (`target` beams, see the call): pairs of spheres facing it
 // from both sides, smallest gap first, at least every pair within `gap_factor` and none
 // beyond max_auto_gap_factor (the cooker's limit for a cohesive link).
@@ -270,6 +271,39 @@ std::vector<std::array<Index, 2>> junction_bonds(const MatX3d& x, const Eigen::V
             take, " beams (target ", target, ", ", pairs.size(), " pairs within reach, gap up to ",
             take > 0 ? pairs[take - 1].gap : 0.0, ")");
   std::sort(out.begin(), out.end());
+  return out;
+}
+
+// The old DEs an extension is packed against: those of the merged regions whose reference
+// centre lies within two of the largest radii of the new elements' box (more are harmless:
+// they stay fixed and only cost neighbour searches).
+cooker::Surroundings junction_surroundings(const MatX3d& reference, const Eigen::VectorXd& radius,
+                                           const std::vector<Index>& region,
+                                           const std::set<Index>& merged, const VolumeMesh& mesh,
+                                           std::span<const Index> elements, double r_max) {
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const Index e : elements)
+    for (Index a = 0; a < mesh.elements.cols(); ++a) {
+      const Vec3 p = mesh.nodes.row(mesh.elements(e, a)).transpose();
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  lo.array() -= 2.0 * r_max;
+  hi.array() += 2.0 * r_max;
+  std::vector<Index> ids;
+  for (Index q = 0; q < radius.size(); ++q) {
+    const Vec3 p = reference.row(q).transpose();
+    if (merged.count(region[static_cast<std::size_t>(q)]) && (p.array() >= lo.array()).all() &&
+        (p.array() <= hi.array()).all())
+      ids.push_back(q);
+  }
+  cooker::Surroundings out;
+  out.fixed_position.resize(static_cast<Index>(ids.size()), 3);
+  out.fixed_radius.resize(static_cast<Index>(ids.size()));
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    out.fixed_position.row(static_cast<Index>(k)) = reference.row(ids[k]);
+    out.fixed_radius[static_cast<Index>(k)] = radius[ids[k]];
+  }
   return out;
 }
 
@@ -600,15 +634,26 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
     // layer lacks. New and repacked regions keep the coordination rule, which also refuses
     // parts too thin for the particles (with a fixed ε a one-DE-wide column of the notched
     // plate packed as unbonded rubble).
+    std::function<bool(Index)> open_across;
     if (!repack && !merged.empty()) {
       if (c_.de.bond_rule == "calibrated")
         cook.bond_gap_factor = calibrated_gap_factor_;
       else if (bond_gap_factor_ > 0.0)
         cook.bond_gap_factor = bond_gap_factor_;
+      // The part is packed against the old DEs: its faces towards them are open, so its
+      // spheres nest into the old wall layer as inside a packing. Against a wall there, two
+      // flat wall layers met; a Kalthoff element packed alone held 21 DEs at r = 0.5 mm, 32
+      // packed against its neighbours, and its seams broke first: the fully DEM crack at ~70°
+      // came out as a band along the notch line, along the rows of one-element parts.
+      open_across = [&](Index e) {
+        return merged.count(element_region_[static_cast<std::size_t>(e)]) > 0;
+      };
+      cook.around = junction_surroundings(old.reference, old.radius, old.region, merged, fe_.mesh,
+                                          pack_elements, cook.radii.r_max());
     }
     try {
       packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
-                           initial ? "de.initial_region" : "substitution");
+                           initial ? "de.initial_region" : "substitution", open_across);
     } catch (const RuntimeError& e) {
       // The relaxation did not reach the overlap tolerance (narrow slots, sharp corners):
       // once more, a little looser and with more sweeps.
@@ -617,7 +662,7 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
       cook.volume_fraction -= 0.02;
       cook.max_sweeps *= 2;
       packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
-                           initial ? "de.initial_region" : "substitution");
+                           initial ? "de.initial_region" : "substitution", open_across);
     }
   } catch (const std::runtime_error& e) {
     // Too thin for the particles, or a relaxation that did not converge: nothing has
@@ -808,16 +853,17 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
       if (all.region[static_cast<std::size_t>(pr[0])] == region_id &&
           all.region[static_cast<std::size_t>(pr[1])] == region_id)
         length += (all.reference.row(pr[0]) - all.reference.row(pr[1])).norm();
+    // The part was packed against the old DEs, so the new spheres that nest in may touch
+    // the old second layer: every DE facing the junction is a candidate. The gap rule alone
+    // still leaves the junction below the inside density (a packed box against another:
+    // 64 % of a plane inside), so the target stays.
     const std::size_t target =
         volume > 0 ? static_cast<std::size_t>(std::lround(0.5 * length / volume * area)) : 0;
     std::vector<Index> old_c, new_c;
     for (Index k = 0; k < n_keep; ++k)
-      if (all.on_boundary[static_cast<std::size_t>(k)] &&
-          all.region[static_cast<std::size_t>(k)] == region_id && facing(k))
-        old_c.push_back(k);
+      if (all.region[static_cast<std::size_t>(k)] == region_id && facing(k)) old_c.push_back(k);
     for (Index p = 0; p < n_new; ++p)
-      if (pk.on_boundary[static_cast<std::size_t>(p)] && facing(n_keep + p))
-        new_c.push_back(n_keep + p);
+      if (facing(n_keep + p)) new_c.push_back(n_keep + p);
     const std::vector<std::array<Index, 2>> bonds = junction_bonds(
         all.reference, all.radius, old_c, new_c, target, region.report.quality.gap_factor);
     // The old end of a junction beam is relaxed where the FE field of the new elements

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <numeric>
 #include <set>
@@ -490,6 +491,87 @@ TEST(Cook, NonConvergenceIsARuntimeError) {
   CookConfig c = config_for(pt.volume, 300);
   c.max_sweeps = 1;
   EXPECT_THROW(cook(pt.shell, c), RuntimeError);
+}
+
+// Packing against fixed spheres (CookConfig::around), as an extend event packs a new part
+// against the region it extends: box B = [L, 2L] × [0, W]² next to the packed box A = [0, L]
+// × [0, W]², its face x = L open to A's spheres. Packed against a wall there, B's spheres
+// keep a radius off the face and the two wall layers hardly meet: 17 pairs within the bond
+// gap ε cross x = L, against 157 beams across the plane x = L/2 inside A (measured). Open,
+// B's spheres nest into A's wall layer (the nearest centre 0.04 of its radius past the face)
+// and 100 pairs cross within ε, with no overlap with A beyond the tolerance.
+TEST(CookAround, PackedAgainstFixedSpheresTheJunctionInterlocks) {
+  const double r = 0.5e-3, L = 10e-3, eps = 0.0413;
+  CookConfig c;
+  c.radii.mean = r;
+  c.radii.spread = 0.25;
+  c.bond_gap_factor = eps;
+  c.threads = 1;
+  c.quality_samples = 0;
+  const Packing a = cook(make_box_shell(Vec3::Zero(), Vec3::Constant(L), {4, 4, 4}), c).packing;
+  Index inside = 0;
+  for (Index b = 0; b < a.num_bonds(); ++b)
+    inside +=
+        (a.position(a.pairs(b, 0), 0) - 0.5 * L) * (a.position(a.pairs(b, 1), 0) - 0.5 * L) < 0;
+
+  const Shell sb = make_box_shell(Vec3(L, 0, 0), Vec3(2 * L, L, L), {4, 4, 4});
+  struct Outcome {
+    Index crossing = 0;         // A–B pairs within ε
+    double nearest = 1e9;       // smallest (x − L) / r_i of B's centres
+    double worst_overlap = 0.0; // with A, relative to the smaller radius
+  };
+  auto pack_b = [&](bool open) {
+    CookConfig cb = c;
+    cb.seed = 2;
+    if (open) {
+      cb.around.fixed_position = a.position;
+      cb.around.fixed_radius = a.radius;
+      cb.around.open_triangle.assign(static_cast<std::size_t>(sb.triangles.rows()), 0);
+      for (Index t = 0; t < sb.triangles.rows(); ++t) {
+        bool on = true;
+        for (int k = 0; k < 3; ++k)
+          on = on && std::abs(sb.vertices(sb.triangles(t, k), 0) - L) < 1e-12;
+        cb.around.open_triangle[static_cast<std::size_t>(t)] = on ? 1 : 0;
+      }
+    }
+    const Packing b = cook(sb, cb).packing;
+    Outcome o;
+    for (Index j = 0; j < b.num_particles(); ++j) {
+      EXPECT_GT(b.position(j, 0), L);
+      o.nearest = std::min(o.nearest, (b.position(j, 0) - L) / b.radius[j]);
+      for (Index i = 0; i < a.num_particles(); ++i) {
+        const double sum = a.radius[i] + b.radius[j];
+        const double d = (a.position.row(i) - b.position.row(j)).norm();
+        if (d / sum - 1.0 <= eps) ++o.crossing;
+        o.worst_overlap = std::max(o.worst_overlap, (sum - d) / std::min(a.radius[i], b.radius[j]));
+      }
+    }
+    return o;
+  };
+  const Outcome walled = pack_b(false), open = pack_b(true);
+  std::printf("beams across a plane inside A %lld; across the junction within eps: walled %lld, "
+              "open %lld; nearest centre past the face / r: walled %.3f, open %.3f; worst "
+              "overlap with A %.4f\n",
+              static_cast<long long>(inside), static_cast<long long>(walled.crossing),
+              static_cast<long long>(open.crossing), walled.nearest, open.nearest,
+              open.worst_overlap);
+  EXPECT_GT(walled.nearest, 0.95);
+  EXPECT_LT(open.nearest, 0.3);
+  EXPECT_GT(open.crossing, 3 * walled.crossing);
+  EXPECT_GT(open.crossing, inside / 2);
+  EXPECT_LE(open.worst_overlap, c.overlap_tolerance * (1 + 1e-9));
+}
+
+TEST(CookAround, MismatchedSurroundingsAreInputErrors) {
+  const Shell s = make_box_shell(Vec3::Zero(), Vec3::Constant(5e-3));
+  CookConfig c;
+  c.radii.mean = 0.5e-3;
+  c.around.open_triangle.assign(3, 0);
+  EXPECT_THROW(cook(s, c), InputError);
+  c.around.open_triangle.clear();
+  c.around.fixed_position = MatX3d::Zero(2, 3);
+  c.around.fixed_radius = Eigen::VectorXd::Constant(1, 1e-4);
+  EXPECT_THROW(cook(s, c), InputError);
 }
 
 } // namespace
