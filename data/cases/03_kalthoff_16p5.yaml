@@ -6,6 +6,9 @@
 # Expected: a crack from the notch tip at about 70 degrees to the notch (experiment ~70,
 # paper 66), not before the dilatational wave reaches the tip (~10 us), running below
 # the Rayleigh speed (~2.8 km/s).
+# DE radius 0.5 mm, finer than the 10 m/s case's 0.75 mm: the 1 mm notch slot is then one
+# DE wide, and the fully DEM plate cracks from the tip at ~70 degrees (at 0.75 mm it only
+# shows a damage zone at the tip; docs/remeshing.md).
 title: Kalthoff-Winkler half plate, impact 16.5 m/s (the common benchmark velocity)
 mesh:
   source: kalthoff
@@ -21,7 +24,7 @@ time:
   end_time: 9e-5
   safety: 0.5
 de:
-  radius_mean: 0.75e-3
+  radius_mean: 0.5e-3
   radius_spread: 0.25
   seed: 1
   calibration_cache: ../calibrations.h5

@@ -975,6 +975,11 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
   // put X* exactly on the FE face.
   in.hold_coupled_rotations = true;
   std::vector<std::pair<Vec3, Vec3>> targets;
+  // A coupled DE whose face point the FE puts more than half its radius from where the
+  // transfer put it is not moved there: corrections are of small misalignments (up to 0.2
+  // radii measured), and on the reduced notched plate a part substituted beside the open
+  // crack was moved whole by 1.2 radii, which loaded its junction (an energy jump of 42 %).
+  Index far = 0;
   for (const CouplingPoint& cp : coupling_.interface().points) {
     if (!in.movable[static_cast<std::size_t>(cp.particle)]) continue;
     const Vec3 d =
@@ -983,6 +988,11 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
     for (int k = 0; k < cp.num_nodes; ++k) {
       uf += cp.shape[k] * fs_.u.row(cp.nodes[k]).transpose();
       vf += cp.shape[k] * fs_.v.row(cp.nodes[k]).transpose();
+    }
+    const Vec3 target_u = uf - theta.row(cp.particle).transpose().cross(d);
+    if ((target_u - u.row(cp.particle).transpose()).norm() > 0.5 * a.radius[cp.particle]) {
+      ++far;
+      continue;
     }
     in.coupled.push_back(cp.particle);
     targets.emplace_back(uf - theta.row(cp.particle).transpose().cross(d),
@@ -994,6 +1004,10 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
     in.target_displacement.row(static_cast<Index>(k)) = targets[k].first.transpose();
     in.target_velocity.row(static_cast<Index>(k)) = targets[k].second.transpose();
   }
+  if (far > 0)
+    log::warn("compatibility correction: ", far,
+              " coupled DEs would move by more than half their radius onto their FE faces; left "
+              "where the transfer put them");
   if (in.coupled.empty()) return; // no new DE is coupled: nothing to put on a face
   const CompatibilityResult r = correct_compatibility(in, u, theta, v, w);
   if (!r.solved) {
