@@ -21,14 +21,24 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
   // Dof classes: r (solved), p (prescribed change: the coupled DEs), and fixed (the DEs
   // outside `movable`, unchanged): only r and p enter.
   std::vector<int> cls(sz(6 * n), 2); // 0 r, 1 p, 2 fixed
+  FDEM_ASSERT(in.held.empty() || static_cast<Index>(in.held.size()) == 6 * n);
   for (Index p = 0; p < n; ++p)
     if (in.movable[sz(p)])
-      for (int a = 0; a < 6; ++a) cls[sz(6 * p + a)] = 0;
+      for (int a = 0; a < 6; ++a)
+        if (in.held.empty() || !in.held[sz(6 * p + a)]) cls[sz(6 * p + a)] = 0;
   // ΔU_p (the prescribed change) per dof, displacements and velocities.
   Eigen::VectorXd du_p = Eigen::VectorXd::Zero(6 * n), dv_p = Eigen::VectorXd::Zero(6 * n);
+  FDEM_ASSERT(in.target_reach.empty() || in.target_reach.size() == in.coupled.size());
+  std::vector<std::uint8_t> prescribed(in.coupled.size(), 1);
   for (std::size_t k2 = 0; k2 < in.coupled.size(); ++k2) {
     const Index p = in.coupled[k2];
     const Index row = static_cast<Index>(k2);
+    if (!in.target_reach.empty() &&
+        (displacement.row(p) - in.target_displacement.row(row)).norm() > in.target_reach[k2]) {
+      prescribed[k2] = 0;
+      ++out.left_free;
+      continue;
+    }
     for (int a = 0; a < 3; ++a) {
       cls[sz(6 * p + a)] = 1;
       du_p[6 * p + a] = in.target_displacement(row, a) - displacement(p, a);
@@ -45,11 +55,21 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
     if (cls[sz(d)] == 0) r_index[sz(d)] = nr++;
   std::vector<Eigen::Triplet<double>> t;
   Eigen::VectorXd rhs_u = Eigen::VectorXd::Zero(nr), rhs_v = Eigen::VectorXd::Zero(nr);
+  Eigen::VectorXd u_t;
+  if (in.relax) {
+    u_t.resize(6 * n);
+    for (Index p = 0; p < n; ++p)
+      for (int a = 0; a < 3; ++a) {
+        u_t[6 * p + a] = displacement(p, a);
+        u_t[6 * p + 3 + a] = rotation(p, a);
+      }
+  }
   Eigen::VectorXd diag = Eigen::VectorXd::Zero(nr);
   for (Index col = 0; col < k.outerSize(); ++col)
     for (Eigen::SparseMatrix<double>::InnerIterator it(k, col); it; ++it) {
       const Index ri = r_index[sz(it.row())];
       if (ri < 0) continue;
+      if (in.relax) rhs_u[ri] -= it.value() * u_t[col];
       const int cc = cls[sz(col)];
       if (cc == 0) {
         const Index ci = r_index[sz(col)];
@@ -132,6 +152,7 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
   }
   out.solved = true;
   for (std::size_t k2 = 0; k2 < in.coupled.size(); ++k2) {
+    if (!prescribed[k2]) continue;
     const Index p = in.coupled[k2];
     displacement.row(p) = in.target_displacement.row(static_cast<Index>(k2));
     velocity.row(p) = in.target_velocity.row(static_cast<Index>(k2));

@@ -39,16 +39,28 @@ struct CompatibilityInput {
   const std::vector<Quat>* orientation0 = nullptr; // orientations at bonding (identity)
   const BeamSet* beams = nullptr;
   std::vector<std::uint8_t> movable;   // (N) 1: a DE whose state the correction may change
+  std::vector<std::uint8_t> held;      // (6N: x y z θx θy θz per DE) or empty: dofs of
+                                       // movable DEs kept as they are (boundary conditions)
   std::vector<Index> coupled;          // movable DEs whose translation is prescribed
   MatX3d target_displacement;          // (coupled, 3) U_c
   MatX3d target_velocity;              // (coupled, 3) V_c
   bool hold_coupled_rotations = false; // the coupled DEs' rotations are prescribed (kept) too
+  // (coupled) or empty: the largest |U_c − U_c^t| a target may ask. A coupled DE asked more
+  // is not prescribed but solved for like the free ones (counted in `left_free`): its FE
+  // face and its place in the transferred state then disagree by more than a correction of
+  // small misalignments is for (see Simulation::correct_new_des).
+  std::vector<double> target_reach;
+  // Also bring the solved dofs to the network's equilibrium (K_rr ΔU_r = −(K U^t)_r −
+  // K_rc ΔU_c for displacements; velocities as without): the non-affine relaxation of the
+  // transferred state between the prescribed DEs, done statically at the event.
+  bool relax = false;
 };
 
 struct CompatibilityResult {
   bool solved = false;             // false: the solve failed (non-finite or runaway values)
   double max_change = 0.0;         // largest |ΔU| of a translation (m)
-  double max_coupled_change = 0.0; // largest |U_c^t − U_c| (m)
+  double max_coupled_change = 0.0; // largest |U_c^t − U_c| (m) of the prescribed ones
+  Index left_free = 0;             // coupled DEs beyond their target_reach
   std::string failure;             // why the solve failed (empty when solved)
 };
 

@@ -119,6 +119,10 @@ void RemeshSection::declare(Section<RemeshSection>& s) {
            "merged region, interpolate the old DE fields; loses the crack)");
   s.boolean("compatibility_correction", &RemeshSection::compatibility_correction, true,
             "sec. 5.3: move the new interface DEs where the coupling expects them");
+  s.boolean("relax_new_des", &RemeshSection::relax_new_des, true,
+            "with the compatibility correction: also bring the new DEs to the static "
+            "equilibrium of their own beams between the coupled ones (false: keep the beam "
+            "forces of the transferred state, the paper's eq. 45)");
   s.integer("max_events", &RemeshSection::max_events, 1000, Range::closed(0, 1e9),
             "stop substituting after this many events");
 }

@@ -87,6 +87,7 @@ struct RemeshSection {
   std::int64_t grow_layers = 0;
   std::string coalescence = "extend"; // extend | repack
   bool compatibility_correction = true;
+  bool relax_new_des = true;
   std::int64_t max_events = 1000;
   static void declare(Section<RemeshSection>& s);
 };

@@ -971,15 +971,39 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
   in.beams = &beams;
   in.movable.assign(static_cast<std::size_t>(n), 0);
   for (Index p = first_new; p < n; ++p) in.movable[static_cast<std::size_t>(p)] = 1;
+  // The components a boundary condition prescribes keep their transferred values: the
+  // condition holds them, so a relaxation that moved them would leave the beams strained
+  // against it for good (on the reduced notched plate, 39 broken beams at the held end);
+  // the other components relax (a DE on a symmetry plane slides along it).
+  in.held.assign(static_cast<std::size_t>(6 * n), 0);
+  const double diag = mesh_bbox(fe_.mesh).size().norm();
+  for (const BoundarySection& b : c_.boundary_conditions) {
+    std::array<bool, 6> dofs{};
+    if (b.kind == "symmetry") {
+      dofs[static_cast<std::size_t>(b.axis)] = true;
+    } else {
+      const std::array<bool, 3> c = components_of(b);
+      for (int k = 0; k < 3; ++k)
+        dofs[static_cast<std::size_t>(k)] = c[static_cast<std::size_t>(k)];
+      if (b.kind == "fixed" && c[0] && c[1] && c[2]) dofs[3] = dofs[4] = dofs[5] = true;
+    }
+    for (const Index p :
+         select_particles(b, a.reference, a.radius, b.tolerance > 0 ? b.tolerance : 1e-9 * diag))
+      if (p >= first_new)
+        for (int k = 0; k < 6; ++k)
+          if (dofs[static_cast<std::size_t>(k)]) in.held[static_cast<std::size_t>(6 * p + k)] = 1;
+  }
   // The coupled DEs keep the transferred rotation, so that their targets (built with it)
   // put X* exactly on the FE face.
   in.hold_coupled_rotations = true;
+  // The transferred state is the FE field, affine across each element; a random beam
+  // lattice in it is stiffer than in its own equilibrium (σ_zz 1.28× the FE stress against
+  // 1.07× relaxed), and left to relax dynamically it rang: on the Kalthoff case at 16.5 m/s
+  // the new tip region broke 183 beams by 30 µs where the fully DEM plate breaks 35, and
+  // 41 % more beams in all. Relaxed statically at the event: 95 and 2,113 (fully DEM
+  // 2,161), largest energy jump 0.33 % (1.22 %).
+  in.relax = c_.remesh.relax_new_des;
   std::vector<std::pair<Vec3, Vec3>> targets;
-  // A coupled DE whose face point the FE puts more than half its radius from where the
-  // transfer put it is not moved there: corrections are of small misalignments (up to 0.2
-  // radii measured), and on the reduced notched plate a part substituted beside the open
-  // crack was moved whole by 1.2 radii, which loaded its junction (an energy jump of 42 %).
-  Index far = 0;
   for (const CouplingPoint& cp : coupling_.interface().points) {
     if (!in.movable[static_cast<std::size_t>(cp.particle)]) continue;
     const Vec3 d =
@@ -989,12 +1013,13 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
       uf += cp.shape[k] * fs_.u.row(cp.nodes[k]).transpose();
       vf += cp.shape[k] * fs_.v.row(cp.nodes[k]).transpose();
     }
-    const Vec3 target_u = uf - theta.row(cp.particle).transpose().cross(d);
-    if ((target_u - u.row(cp.particle).transpose()).norm() > 0.5 * a.radius[cp.particle]) {
-      ++far;
-      continue;
-    }
     in.coupled.push_back(cp.particle);
+    // A coupled DE whose face point the FE puts more than half its radius from where the
+    // transfer put it is not moved there: corrections are of small misalignments (up to
+    // 0.2 radii measured), and on the reduced notched plate a part substituted beside the
+    // open crack was moved whole by 1.2 radii, which loaded its junction (a 42 % energy
+    // jump).
+    in.target_reach.push_back(0.5 * a.radius[cp.particle]);
     targets.emplace_back(uf - theta.row(cp.particle).transpose().cross(d),
                          vf - w.row(cp.particle).transpose().cross(d));
   }
@@ -1004,10 +1029,6 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
     in.target_displacement.row(static_cast<Index>(k)) = targets[k].first.transpose();
     in.target_velocity.row(static_cast<Index>(k)) = targets[k].second.transpose();
   }
-  if (far > 0)
-    log::warn("compatibility correction: ", far,
-              " coupled DEs would move by more than half their radius onto their FE faces; left "
-              "where the transfer put them");
   if (in.coupled.empty()) return; // no new DE is coupled: nothing to put on a face
   const CompatibilityResult r = correct_compatibility(in, u, theta, v, w);
   if (!r.solved) {
@@ -1019,6 +1040,10 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
     q[static_cast<std::size_t>(p)] = quat_from_rotation_vector(theta.row(p).transpose());
   de_->set_configuration(a.reference + u, q);
   de_->set_velocities(v, w);
+  if (r.left_free > 0)
+    log::warn("compatibility correction: ", r.left_free,
+              " coupled DEs would move by more than half their radius onto their FE faces; "
+              "solved for like the free ones instead");
   log::info("compatibility correction: ", in.coupled.size(), " coupled DEs moved by up to ",
             r.max_coupled_change, " m, the others by up to ", r.max_change, " m");
 }

@@ -10,6 +10,7 @@
 
 #include <cstdio>
 #include <random>
+#include <set>
 
 using namespace fdem;
 
@@ -184,4 +185,65 @@ TEST(CompatibilityCorrection, ScaleFreeAndRotationsAreNoRunaway) {
   EXPECT_GT(dt_b.cwiseAbs().maxCoeff(), 1e3 * ra.max_coupled_change); // the old guard's trap
   EXPECT_LT((du_a - du_b).cwiseAbs().maxCoeff(), 1e-6 * du_a.cwiseAbs().maxCoeff());
   EXPECT_LT((10.0 * dt_a - dt_b).cwiseAbs().maxCoeff(), 1e-6 * dt_b.cwiseAbs().maxCoeff());
+}
+
+// A coupled DE asked to move farther than its target reach is solved for like the free
+// ones: it stays near the transferred state, the others still reach their targets.
+TEST(CompatibilityCorrection, TargetBeyondItsReachIsLeftFree) {
+  const double r = 1e-3;
+  const Lattice l = lattice(6, 4, 4, r);
+  Transferred s = setup(l, r);
+  const Index far = s.in.coupled[3];
+  s.in.target_displacement.row(3) += Vec3(0.6 * r, 0, 0).transpose();
+  const MatX3d u0 = s.u;
+  {
+    Transferred all = s; // without a reach every target is prescribed, however far
+    ASSERT_TRUE(correct_compatibility(all.in, all.u, all.theta, all.v, all.w).solved);
+    EXPECT_EQ(all.u.row(far), all.in.target_displacement.row(3));
+  }
+  s.in.target_reach.assign(s.in.coupled.size(), 0.5 * r);
+  const CompatibilityResult res = correct_compatibility(s.in, s.u, s.theta, s.v, s.w);
+  ASSERT_TRUE(res.solved);
+  EXPECT_EQ(res.left_free, 1);
+  EXPECT_LT((s.u.row(far) - u0.row(far)).norm(), 1e-2 * r);
+  EXPECT_LT(res.max_coupled_change, 1e-2 * r);
+  for (std::size_t c = 0; c < s.in.coupled.size(); ++c) {
+    if (s.in.coupled[c] == far) continue;
+    EXPECT_EQ(s.u.row(s.in.coupled[c]), s.in.target_displacement.row(static_cast<Index>(c)));
+  }
+}
+
+// relax: the free movable DEs end in the network's equilibrium (no net beam force on them)
+// instead of keeping the transferred state's forces; the coupled ones still reach their
+// targets.
+TEST(CompatibilityCorrection, RelaxBringsTheFreeDesToEquilibrium) {
+  const double r = 1e-3;
+  const Lattice l = lattice(6, 4, 4, r);
+  Transferred s = setup(l, r);
+  // A non-affine transferred state: the uniform strain plus noise on the translations, so
+  // the free DEs carry net forces.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  for (Index p = 0; p < l.x.rows(); ++p)
+    if (s.in.movable[static_cast<std::size_t>(p)])
+      for (int a = 0; a < 3; ++a) s.u(p, a) += 2e-7 * jitter(rng);
+  const Eigen::SparseMatrix<double> k =
+      assemble_beam_tangent(l.x, l.identity, l.beams.pairs, l.beams.stiffness, l.beams.ends);
+  const Eigen::VectorXd f_before = k * stacked(s.u, s.theta);
+  s.in.relax = true;
+  ASSERT_TRUE(correct_compatibility(s.in, s.u, s.theta, s.v, s.w).solved);
+  const Eigen::VectorXd f_after = k * stacked(s.u, s.theta);
+  std::set<Index> coupled(s.in.coupled.begin(), s.in.coupled.end());
+  double worst = 0, before = 0;
+  for (Index p = 0; p < l.x.rows(); ++p) {
+    if (!s.in.movable[static_cast<std::size_t>(p)] || coupled.count(p)) continue;
+    for (int a = 0; a < 6; ++a) {
+      worst = std::max(worst, std::abs(f_after[6 * p + a]));
+      before = std::max(before, std::abs(f_before[6 * p + a]));
+    }
+  }
+  std::printf("largest net force on a free DE: %.3g N before, %.3g N relaxed\n", before, worst);
+  EXPECT_LT(worst, 1e-6 * before);
+  for (std::size_t c = 0; c < s.in.coupled.size(); ++c)
+    EXPECT_EQ(s.u.row(s.in.coupled[c]), s.in.target_displacement.row(static_cast<Index>(c)));
 }
