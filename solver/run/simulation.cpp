@@ -1000,8 +1000,8 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
   // lattice in it is stiffer than in its own equilibrium (σ_zz 1.28× the FE stress against
   // 1.07× relaxed), and left to relax dynamically it rang: on the Kalthoff case at 16.5 m/s
   // the new tip region broke 183 beams by 30 µs where the fully DEM plate breaks 35, and
-  // 41 % more beams in all. Relaxed statically at the event: 95 and 2,113 (fully DEM
-  // 2,161), largest energy jump 0.33 % (1.22 %).
+  // 41 % more beams in all. Relaxed statically at the event: 96 and 2,467 (fully DEM
+  // 2,161), largest energy jump 0.46 % (1.22 %).
   in.relax = c_.remesh.relax_new_des;
   std::vector<std::pair<Vec3, Vec3>> targets;
   for (const CouplingPoint& cp : coupling_.interface().points) {
