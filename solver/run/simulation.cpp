@@ -976,23 +976,15 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
   // against it for good (on the reduced notched plate, 39 broken beams at the held end);
   // the other components relax (a DE on a symmetry plane slides along it).
   in.held.assign(static_cast<std::size_t>(6 * n), 0);
-  const double diag = mesh_bbox(fe_.mesh).size().norm();
-  for (const BoundarySection& b : c_.boundary_conditions) {
-    std::array<bool, 6> dofs{};
-    if (b.kind == "symmetry") {
-      dofs[static_cast<std::size_t>(b.axis)] = true;
-    } else {
-      const std::array<bool, 3> c = components_of(b);
+  for (const KinematicBC& bc : de_->boundary_conditions())
+    for (const Index p : bc.particles) {
+      if (p < first_new) continue;
       for (int k = 0; k < 3; ++k)
-        dofs[static_cast<std::size_t>(k)] = c[static_cast<std::size_t>(k)];
-      if (b.kind == "fixed" && c[0] && c[1] && c[2]) dofs[3] = dofs[4] = dofs[5] = true;
+        if (bc.mode[static_cast<std::size_t>(k)] != DofMode::free)
+          in.held[static_cast<std::size_t>(6 * p + k)] = 1;
+      if (bc.fix_rotation)
+        for (int k = 3; k < 6; ++k) in.held[static_cast<std::size_t>(6 * p + k)] = 1;
     }
-    for (const Index p :
-         select_particles(b, a.reference, a.radius, b.tolerance > 0 ? b.tolerance : 1e-9 * diag))
-      if (p >= first_new)
-        for (int k = 0; k < 6; ++k)
-          if (dofs[static_cast<std::size_t>(k)]) in.held[static_cast<std::size_t>(6 * p + k)] = 1;
-  }
   // The coupled DEs keep the transferred rotation, so that their targets (built with it)
   // put X* exactly on the FE face.
   in.hold_coupled_rotations = true;
