@@ -90,9 +90,15 @@ struct ResultsWriter::Impl {
       throw_runtime(at, ": DE arrays disagree: ", nd, " positions, ", f.de_radius.size(),
                     " radii, ", f.de_velocity.rows(), " velocities, ", f.de_rotation.rows(),
                     " rotations");
+    if (Index(f.de_coupled.size()) != nd)
+      throw_runtime(at, ": de_coupled has ", f.de_coupled.size(), " flags, expected one per DE (",
+                    nd, ")");
     if (Index(f.beam_broken.size()) != m)
       throw_runtime(at, ": beam_broken has ", f.beam_broken.size(),
                     " flags, expected one per beam (", m, ")");
+    if (f.beam_axial_strain.size() != m)
+      throw_runtime(at, ": beam_axial_strain has ", f.beam_axial_strain.size(),
+                    " values, expected one per beam (", m, ")");
     for (Index b = 0; b < m; ++b) {
       const Index i = f.beam_pairs(b, 0), j = f.beam_pairs(b, 1);
       if (i < 0 || i >= nd || j < 0 || j >= nd || i == j)
@@ -163,9 +169,11 @@ struct ResultsWriter::Impl {
       h.write(g + "/de/radius", f.de_radius);
       h.write(g + "/de/velocity", f.de_velocity);
       h.write(g + "/de/rotation", f.de_rotation);
+      h.write(g + "/de/coupled", std::span<const std::uint8_t>(f.de_coupled));
       // Written even without beams (0 rows) so a DE frame always has the same datasets.
       h.write(g + "/beams/pairs", f.beam_pairs);
       h.write(g + "/beams/broken", std::span<const std::uint8_t>(f.beam_broken));
+      h.write(g + "/beams/axial_strain", f.beam_axial_strain);
     }
     frames.push_back(info);
   }
@@ -254,12 +262,15 @@ struct ResultsWriter::Impl {
         de.attributes.push_back({"radius", XdmfCenter::node, xdmf_ref(h, g + "/de/radius")});
         de.attributes.push_back({"velocity", XdmfCenter::node, xdmf_ref(h, g + "/de/velocity")});
         de.attributes.push_back({"rotation", XdmfCenter::node, xdmf_ref(h, g + "/de/rotation")});
+        de.attributes.push_back({"coupled", XdmfCenter::node, xdmf_ref(h, g + "/de/coupled")});
         w.add_grid(std::move(de));
         if (info.has_beams) {
           XdmfGrid beams{
               "beams", XdmfTopology::polyline, centres, xdmf_ref(h, g + "/beams/pairs"), {}};
           beams.attributes.push_back(
               {"broken", XdmfCenter::cell, xdmf_ref(h, g + "/beams/broken")});
+          beams.attributes.push_back(
+              {"axial_strain", XdmfCenter::cell, xdmf_ref(h, g + "/beams/axial_strain")});
           w.add_grid(std::move(beams));
         }
       }

@@ -63,8 +63,10 @@ struct FrameData {
   Eigen::VectorXd de_radius;               // (N)
   MatX3d de_velocity;                      // (N,3)
   Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor> de_rotation; // (N,4) w,x,y,z
+  std::vector<std::uint8_t> de_coupled;  // (N) 1 where the DE is glued to an FE face
   MatX2i beam_pairs;                     // (M,2) into the frame's DE arrays
   std::vector<std::uint8_t> beam_broken; // (M)
+  Eigen::VectorXd beam_axial_strain;     // (M) (l − l_μ)/l_μ, tension > 0
 };
 
 // One output time of the history. `reaction` holds one entry per boundary-condition

@@ -1265,8 +1265,19 @@ FrameData Simulation::frame() const {
       const Quat& q = ps.orientation[static_cast<std::size_t>(p)];
       f.de_rotation.row(p) << q.w(), q.x(), q.y(), q.z();
     }
-    f.beam_pairs = de_->beams().pairs;
-    f.beam_broken = de_->beams().broken;
+    f.de_coupled.assign(static_cast<std::size_t>(ps.size()), 0);
+    for (const CouplingPoint& c : coupling_.interface().points)
+      f.de_coupled[static_cast<std::size_t>(c.particle)] = 1;
+    const BeamSet& beams = de_->beams();
+    f.beam_pairs = beams.pairs;
+    f.beam_broken = beams.broken;
+    f.beam_axial_strain.resize(beams.size());
+    for (Index b = 0; b < beams.size(); ++b) {
+      const double l =
+          (ps.position.row(beams.pairs(b, 1)) - ps.position.row(beams.pairs(b, 0))).norm();
+      const double l0 = beams.section[static_cast<std::size_t>(b)].length;
+      f.beam_axial_strain[b] = (l - l0) / l0;
+    }
   }
   return f;
 }

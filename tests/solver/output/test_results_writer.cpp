@@ -78,10 +78,13 @@ void fill_de(FrameData& f, double s, bool with_beams = true) {
     const Quat q = quat_from_rotation_vector(Vec3(0.1 * i, 0.05 * s, -0.2));
     f.de_rotation.row(i) << q.w(), q.x(), q.y(), q.z();
   }
+  f.de_coupled = {1, 0, std::uint8_t(s > 0.5), 0, 1};
   if (!with_beams) return;
   f.beam_pairs.resize(4, 2);
   f.beam_pairs << 0, 1, 1, 2, 2, 3, 3, 4;
   f.beam_broken = {0, std::uint8_t(s > 0.5), 0, 1};
+  f.beam_axial_strain.resize(4);
+  f.beam_axial_strain << 1e-4 * s, -2e-3, 0.0, 5e-3;
 }
 
 FrameData both_frame(double t, double s) {
@@ -335,6 +338,9 @@ TEST(ResultsWriter, EveryDatasetRoundTrips) {
   EXPECT_EQ(f.element_type("/frames/0/beams/broken").bytes, 1u);
   EXPECT_FALSE(f.element_type("/frames/0/beams/broken").is_signed);
   EXPECT_EQ(f.read_vector<std::uint8_t>("/frames/0/beams/broken", 4), frame.beam_broken);
+  EXPECT_EQ(f.read_vector<std::uint8_t>("/frames/0/de/coupled", 5), frame.de_coupled);
+  const std::vector<double> axial = f.read_vector<double>("/frames/0/beams/axial_strain", 4);
+  EXPECT_EQ(Eigen::Map<const Eigen::VectorXd>(axial.data(), 4), frame.beam_axial_strain);
 
   EXPECT_EQ(f.read_vector<double>("/history/time", 3), (std::vector<double>{0.0, 0.1, 0.3}));
   const std::map<std::string, double HistoryRow::*> energies{
@@ -408,8 +414,8 @@ TEST(ResultsWriter, FramesAreNumberedInTimeOrderWithTheirTime) {
   }
   const std::string xml = read_bytes(dir / "results.xdmf");
   EXPECT_EQ(xdmf_times(xml), times);
-  // de: position and 3 attributes; beams: position again, pairs, broken.
-  EXPECT_EQ(check_references(dir), 12 * (4 + 3));
+  // de: position and 4 attributes; beams: position again, pairs, broken, axial strain.
+  EXPECT_EQ(check_references(dir), 12 * (5 + 4));
 }
 
 TEST(ResultsWriter, MixedFramesOmitTheAbsentPart) {
@@ -449,9 +455,9 @@ TEST(ResultsWriter, MixedFramesOmitTheAbsentPart) {
   EXPECT_NE(xml.find("TopologyType=\"Hexahedron\""), std::string::npos);
   EXPECT_NE(xml.find("TopologyType=\"Polyline\""), std::string::npos);
   EXPECT_EQ(xdmf_times(xml), (std::vector<double>{0.0, 1.0, 2.0, 3.0}));
-  // fe: nodes, elements, 2 attributes; de: position, 3 attributes; beams: pairs,
-  // position again, broken.
-  EXPECT_EQ(check_references(dir), 4 + 4 + (4 + 4 + 3));
+  // fe: nodes, elements, 2 attributes; de: position, 4 attributes; beams: pairs,
+  // position again, broken, axial strain.
+  EXPECT_EQ(check_references(dir), 4 + 5 + (4 + 5 + 4));
   EXPECT_NE(xml.find("Name=\"max_principal_strain\" AttributeType=\"Scalar\" Center=\"Cell\""),
             std::string::npos);
   EXPECT_NE(xml.find("Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\""),
@@ -489,6 +495,12 @@ TEST(ResultsWriter, RefusesInconsistentFrames) {
   f = both_frame(2.0, 0.0);
   f.beam_broken.pop_back();
   refused(f, "beam_broken has 3");
+  f = both_frame(2.0, 0.0);
+  f.beam_axial_strain.resize(5);
+  refused(f, "beam_axial_strain has 5");
+  f = both_frame(2.0, 0.0);
+  f.de_coupled.pop_back();
+  refused(f, "de_coupled has 4");
   f = both_frame(2.0, 0.0);
   f.beam_pairs(2, 1) = 5;
   refused(f, "beam_pairs row 2");
