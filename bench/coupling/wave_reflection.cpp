@@ -52,6 +52,7 @@
 #include "solver/coupling/coupled_step.hpp"
 #include "solver/fem/central_difference.hpp"
 #include "solver/fem/deactivation.hpp"
+#include "solver/remesh/packing_template.hpp"
 #include "solver/remesh/region_packing.hpp"
 
 #include <omp.h>
@@ -97,6 +98,8 @@ struct Options {
   Index section = 6; // section edge in particle diameters d = 2 r̄
   Index fe_size = 1; // FE element edge in particle diameters
   bool roller = true;
+  bool from_template =
+      true; // the DE part cut from one packing of the whole bar (the solver's default)
   double radius = 5e-4;
   std::vector<std::uint64_t> seeds{1, 2, 3, 4};
   double safety = 0.5;
@@ -117,6 +120,8 @@ void usage(std::FILE* f) {
                   "  --section N        section edge in particle diameters 2r (default 6)\n"
                   "  --fe-size K        FE element edge in particle diameters (default 1)\n"
                   "  --sides roller|free  side faces held laterally (plane P wave) or free (bar)\n"
+                  "  --packing template|per_region  DE part cut from one packing of the bar\n"
+                  "                     (default, as the solver's remesh.packing) or packed alone\n"
                   "  --radius R         mean DE radius in m (default 5e-4)\n"
                   "  --seeds A,B,...    packing seeds of the ensemble (default 1,2,3,4)\n"
                   "  --safety F         time step / min(dt_FE, dt_DE) (default 0.5)\n"
@@ -153,9 +158,9 @@ Options parse(int argc, char** argv) {
       o.quick = true;
       continue;
     }
-    static const char* const with_value[] = {"--out",     "--ratios",  "--cycles", "--section",
-                                             "--fe-size", "--sides",   "--radius", "--seeds",
-                                             "--safety",  "--threads", "--cache",  "--dump"};
+    static const char* const with_value[] = {
+        "--out",   "--ratios", "--cycles",  "--section", "--fe-size", "--sides",  "--radius",
+        "--seeds", "--safety", "--threads", "--cache",   "--dump",    "--packing"};
     if (std::find(std::begin(with_value), std::end(with_value), key) == std::end(with_value))
       throw_input("unknown option ", key, " (see --help)");
     if (a + 1 >= argc) throw_input("option ", key, " needs a value (see --help)");
@@ -177,6 +182,10 @@ Options parse(int argc, char** argv) {
       if (value != "roller" && value != "free")
         throw_input("option --sides = '", value, "': allowed roller, free");
       o.roller = value == "roller";
+    } else if (key == "--packing") {
+      if (value != "template" && value != "per_region")
+        throw_input("option --packing = '", value, "': allowed template, per_region");
+      o.from_template = value == "template";
     } else if (key == "--radius") {
       o.radius = number(1e-6, 1.0);
     } else if (key == "--seeds") {
@@ -464,7 +473,14 @@ Realisation pack_one(const SetUp& su, std::span<const Index> de_elements, std::u
   cook.seed = seed;
   cook.threads = o.threads;
   const auto t0 = Clock::now();
-  pk.region = pack_region(su.mesh, su.adjacency, de_elements, cook, kRho, "DE part of the bar");
+  if (o.from_template) {
+    const PackingTemplate t = make_packing_template(su.mesh, su.adjacency, cook);
+    std::vector<Index> ids;
+    pk.region =
+        cut_from_template(t, su.mesh, su.adjacency, de_elements, kRho, "DE part of the bar", ids);
+  } else {
+    pk.region = pack_region(su.mesh, su.adjacency, de_elements, cook, kRho, "DE part of the bar");
+  }
   pk.cook_seconds = seconds_since(t0);
   const Packing& p = pk.region.packing;
   pk.mean_diameter = 2.0 * p.radius.mean();
@@ -763,6 +779,11 @@ std::string report(const SetUp& su, const std::vector<Row>& rows, double total_s
                 "%% (the calibration's recipe)\n",
                 cook, diameter * mm, 100 * su.cal.recipe.radius_spread);
   s << buf;
+  s << (su.opt.from_template
+            ? "- DE part cut from one packing of the whole bar (--packing template, the "
+              "solver's default): its spheres reach across the interface plane\n"
+            : "- DE part packed alone in its elements (--packing per_region): a wall at the "
+              "interface plane\n");
   std::snprintf(buf, sizeof buf,
                 "- DE spacing h₂ = (V/N)^⅓ = %.3f mm (used in the oracle; mean bond length "
                 "%.3f mm); beams E_μ = %.3e Pa, r_μ = %.4f (cache entry 200 GPa / 0.3); contact "

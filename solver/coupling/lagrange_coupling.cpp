@@ -69,17 +69,30 @@ LagrangeCoupling::LagrangeCoupling(CouplingInterface interface, const FemModel& 
       const Mat3 block = s * s.transpose() / ps.inertia[p];
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c)
-          if (block(r, c) != 0.0) add(3 * k + r, 3 * k + c, block(r, c));
+          if (block(r, c) != 0.0) t.emplace_back(3 * k + r, 3 * k + c, block(r, c));
     }
   }
+  // A row is inert (a unit pivot, decoupled from the others, with W = 0 gives Λ = 0) when
+  // nothing can meet it, or when the DE's own translation along it follows a condition:
+  // the condition holds it, and the coupling could only pull the face to it, through the
+  // FE nodes off the condition's plane and the DE's rotation. A DE on the Kalthoff
+  // symmetry plane centred 2 % of its radius off its face got Λ = 1.4e7 N there, alternating
+  // in sign, and 13.7 J of spurious work in one step.
   inert_.assign(static_cast<std::size_t>(3 * p_count), 0);
-  for (Index r = 0; r < 3 * p_count; ++r)
-    if (!(diag[static_cast<std::size_t>(r)] > 0.0)) {
-      // Every dof of the row is prescribed: a unit pivot with W = 0 gives Λ = 0.
-      inert_[static_cast<std::size_t>(r)] = 1;
-      t.emplace_back(r, r, 1.0);
-      ++inert_rows_;
+  for (Index k = 0; k < p_count; ++k)
+    for (int c = 0; c < 3; ++c) {
+      const Index r = 3 * k + c;
+      const Index p = interface_.points[static_cast<std::size_t>(k)].particle;
+      if (!(diag[static_cast<std::size_t>(r)] > 0.0) || de.translation_prescribed(p, c)) {
+        inert_[static_cast<std::size_t>(r)] = 1;
+        ++inert_rows_;
+      }
     }
+  std::erase_if(t, [&](const Eigen::Triplet<double>& e) {
+    return inert_[static_cast<std::size_t>(e.row())] || inert_[static_cast<std::size_t>(e.col())];
+  });
+  for (Index r = 0; r < 3 * p_count; ++r)
+    if (inert_[static_cast<std::size_t>(r)]) t.emplace_back(r, r, 1.0);
   l_.resize(3 * p_count, 3 * p_count);
   l_.setFromTriplets(t.begin(), t.end());
   factor_ = std::make_shared<Eigen::SimplicialLLT<Eigen::SparseMatrix<double>>>();

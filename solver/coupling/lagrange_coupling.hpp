@@ -23,8 +23,9 @@
 // solver's round-off, so they do no net work over a step.
 //
 // A dof that follows a boundary condition has M⁻¹ = 0: it is moved by its condition and
-// the coupling force on it becomes part of that condition's reaction. A row whose dofs
-// are all prescribed cannot be enforced and gets Λ = 0 (counted in num_inert_rows()).
+// the coupling force on it becomes part of that condition's reaction. A row whose DE
+// translation follows a condition, or that nothing can meet, is left to the conditions
+// and gets Λ = 0 (counted in num_inert_rows()).
 // L (3P × 3P, SPD) is factorised once by sparse Cholesky; it depends only on the
 // topology and the masses: build one coupling per interface (after each remeshing event)
 // and call apply() every step.

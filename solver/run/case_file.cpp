@@ -117,6 +117,11 @@ void RemeshSection::declare(Section<RemeshSection>& s) {
            "a new region touching a DE region: extend (keep the old DEs and their broken beams, "
            "pack the new elements, bond across the junction) or repack (the paper: repack the "
            "merged region, interpolate the old DE fields; loses the crack)");
+  s.choice("packing", &RemeshSection::packing, "template", {"template", "per_region"},
+           "where the DEs of a new or extending part come from (repack events always pack "
+           "anew): template (cut from one packing of the whole mesh made at the first event, "
+           "so parts meet as inside one packing and junction beams are its bonds) or "
+           "per_region (the cooker packs each part, an extension against the old DEs)");
   s.boolean("compatibility_correction", &RemeshSection::compatibility_correction, true,
             "sec. 5.3: move the new interface DEs where the coupling expects them");
   s.boolean("relax_new_des", &RemeshSection::relax_new_des, true,

@@ -86,6 +86,7 @@ struct RemeshSection {
   std::int64_t check_every = 1; // steps between criterion checks
   std::int64_t grow_layers = 0;
   std::string coalescence = "extend"; // extend | repack
+  std::string packing = "template";   // template | per_region (extend mode)
   bool compatibility_correction = true;
   bool relax_new_des = true;
   std::int64_t max_events = 1000;

@@ -24,6 +24,7 @@
 #include <numbers>
 #include <set>
 #include <tuple>
+#include <unordered_map>
 
 namespace fdem {
 
@@ -534,6 +535,7 @@ Simulation::DeArrays Simulation::current_de() const {
   a.pairs = de_->beams().pairs;
   a.broken = de_->beams().broken;
   a.region = de_region_;
+  a.template_id = de_template_;
   a.rest = beam_rest_;
   a.density = ps.mass.array() / (4.0 / 3.0 * std::numbers::pi * ps.radius.array().cube());
   return a;
@@ -562,6 +564,8 @@ void Simulation::install_model(const DeArrays& a) {
   de_->set_configuration(a.position, a.orientation);
   de_->set_velocities(a.velocity, a.angular_velocity);
   de_region_ = a.region;
+  de_template_ = a.template_id;
+  de_template_.resize(a.region.size(), -1);
 
   const double diag = mesh_bbox(fe_.mesh).size().norm();
   de_bc_index_.clear();
@@ -598,7 +602,9 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   EventRecord rec;
   rec.time = time_;
   bool repack = c_.remesh.coalescence == "repack" && !merged_regions.empty();
-  if (!repack && !merged_regions.empty() &&
+  // Parts cut from the template need no shell of their own, so any new set extends.
+  const bool from_template = c_.remesh.coalescence == "extend" && c_.remesh.packing == "template";
+  if (!repack && !from_template && !merged_regions.empty() &&
       !extract_boundary_shell(fe_.mesh, adjacency_, new_elements).manifold()) {
     // The merged union is packable (select_regions makes it so) but the new elements alone
     // touch themselves along an edge or at a corner: this event repacks the union.
@@ -622,54 +628,78 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
 
   auto t0 = std::chrono::steady_clock::now();
   std::optional<PackedRegion> packed;
-  try {
-    CookConfig cook = cook_config(pack_seed_++);
-    // Extending a region: the new part is bonded to it across the junction, its other
-    // walls coupled. With `calibrated` (the default) the part takes the calibration's own
-    // gap factor, so its bulk is the calibrated lattice; reusing the largest ε of the
-    // packings so far (`coordination`: a small first region's, raised by its free walls)
-    // pushed a large part's bulk to Z ≈ 8.5 and the Kalthoff events' energy jumps up to
-    // 7 % (under 1.3 % calibrated). Either way a small part need not reach the target
-    // coordination alone (its surface dominates): the junction bonds supply what its wall
-    // layer lacks. New and repacked regions keep the coordination rule, which also refuses
-    // parts too thin for the particles (with a fixed ε a one-DE-wide column of the notched
-    // plate packed as unbonded rubble).
-    std::function<bool(Index)> open_across;
-    if (!repack && !merged.empty()) {
-      if (c_.de.bond_rule == "calibrated")
-        cook.bond_gap_factor = calibrated_gap_factor_;
-      else if (bond_gap_factor_ > 0.0)
-        cook.bond_gap_factor = bond_gap_factor_;
-      // The part is packed against the old DEs: its faces towards them are open, so its
-      // spheres nest into the old wall layer as inside a packing. Against a wall there, two
-      // flat wall layers met; a Kalthoff element packed alone held 21 DEs at r = 0.5 mm, 32
-      // packed against its neighbours, and its seams broke first: the fully DEM crack at ~70°
-      // came out as a band along the notch line, along the rows of one-element parts.
-      open_across = [&](Index e) {
-        return merged.count(element_region_[static_cast<std::size_t>(e)]) > 0;
-      };
-      cook.around = junction_surroundings(old.reference, old.radius, old.region, merged, fe_.mesh,
-                                          pack_elements, cook.radii.r_max());
+  std::vector<Index> template_ids; // of the new DEs, with from_template
+  if (from_template) {
+    if (!template_) {
+      // The case's seed, not the event counter: a resumed run makes the same template.
+      template_ = make_packing_template(fe_.mesh, adjacency_,
+                                        cook_config(static_cast<std::uint64_t>(c_.de.seed)));
+      log::info("packing template: ", template_->size(), " DEs, ", template_->packing.num_bonds(),
+                " bonds over the whole mesh in ", template_->seconds, " s");
+      // DEs restored from a checkpoint name their template ids; a different template (another
+      // case or version) would bond them to the wrong spheres.
+      for (const Index id : de_template_)
+        if (id >= template_->size())
+          throw_input("checkpoint: a DE names template DE ", id, " but the template holds ",
+                      template_->size(), " (the checkpoint is from another case or version)");
     }
     try {
-      packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
-                           initial ? "de.initial_region" : "substitution", open_across);
-    } catch (const RuntimeError& e) {
-      // The relaxation did not reach the overlap tolerance (narrow slots, sharp corners):
-      // once more, a little looser and with more sweeps.
-      log::info("packing: ", e.what(), "; retrying at a volume fraction ",
-                cook.volume_fraction - 0.02);
-      cook.volume_fraction -= 0.02;
-      cook.max_sweeps *= 2;
-      packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
-                           initial ? "de.initial_region" : "substitution", open_across);
+      packed = cut_from_template(*template_, fe_.mesh, adjacency_, pack_elements, fe_density_,
+                                 initial ? "de.initial_region" : "substitution", template_ids);
+    } catch (const std::runtime_error& e) {
+      // Elements smaller than the spheres may hold none: the caller grows the region.
+      if (initial) throw;
+      throw RegionNotPackable(e.what());
     }
-  } catch (const std::runtime_error& e) {
-    // Too thin for the particles, or a relaxation that did not converge: nothing has
-    // changed yet, so the caller may grow the region and retry (with the next seed).
-    if (initial) throw;
-    throw RegionNotPackable(e.what());
-  }
+  } else
+    try {
+      CookConfig cook = cook_config(pack_seed_++);
+      // Extending a region: the new part is bonded to it across the junction, its other
+      // walls coupled. With `calibrated` (the default) the part takes the calibration's own
+      // gap factor, so its bulk is the calibrated lattice; reusing the largest ε of the
+      // packings so far (`coordination`: a small first region's, raised by its free walls)
+      // pushed a large part's bulk to Z ≈ 8.5 and the Kalthoff events' energy jumps up to
+      // 7 % (under 1.3 % calibrated). Either way a small part need not reach the target
+      // coordination alone (its surface dominates): the junction bonds supply what its wall
+      // layer lacks. New and repacked regions keep the coordination rule, which also refuses
+      // parts too thin for the particles (with a fixed ε a one-DE-wide column of the notched
+      // plate packed as unbonded rubble).
+      std::function<bool(Index)> open_across;
+      if (!repack && !merged.empty()) {
+        if (c_.de.bond_rule == "calibrated")
+          cook.bond_gap_factor = calibrated_gap_factor_;
+        else if (bond_gap_factor_ > 0.0)
+          cook.bond_gap_factor = bond_gap_factor_;
+        // The part is packed against the old DEs: its faces towards them are open, so its
+        // spheres nest into the old wall layer as inside a packing. Against a wall there, two
+        // flat wall layers met; a Kalthoff element packed alone held 21 DEs at r = 0.5 mm, 32
+        // packed against its neighbours, and its seams broke first: the fully DEM crack at ~70°
+        // came out as a band along the notch line, along the rows of one-element parts.
+        open_across = [&](Index e) {
+          return merged.count(element_region_[static_cast<std::size_t>(e)]) > 0;
+        };
+        cook.around = junction_surroundings(old.reference, old.radius, old.region, merged, fe_.mesh,
+                                            pack_elements, cook.radii.r_max());
+      }
+      try {
+        packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
+                             initial ? "de.initial_region" : "substitution", open_across);
+      } catch (const RuntimeError& e) {
+        // The relaxation did not reach the overlap tolerance (narrow slots, sharp corners):
+        // once more, a little looser and with more sweeps.
+        log::info("packing: ", e.what(), "; retrying at a volume fraction ",
+                  cook.volume_fraction - 0.02);
+        cook.volume_fraction -= 0.02;
+        cook.max_sweeps *= 2;
+        packed = pack_region(fe_.mesh, adjacency_, pack_elements, cook, fe_density_,
+                             initial ? "de.initial_region" : "substitution", open_across);
+      }
+    } catch (const std::runtime_error& e) {
+      // Too thin for the particles, or a relaxation that did not converge: nothing has
+      // changed yet, so the caller may grow the region and retry (with the next seed).
+      if (initial) throw;
+      throw RegionNotPackable(e.what());
+    }
   PackedRegion& region = *packed;
   if (bond_gap_factor_ <= 0.0 || repack || merged.empty())
     bond_gap_factor_ = std::max(bond_gap_factor_, region.report.quality.gap_factor);
@@ -765,6 +795,7 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   all.on_boundary.resize(static_cast<std::size_t>(n_all));
   all.orientation.resize(static_cast<std::size_t>(n_all));
   all.region.resize(static_cast<std::size_t>(n_all));
+  all.template_id.resize(static_cast<std::size_t>(n_all));
   for (Index k = 0; k < n_keep; ++k) {
     const Index q = keep[static_cast<std::size_t>(k)];
     all.reference.row(k) = old.reference.row(q);
@@ -777,6 +808,7 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
     all.orientation[static_cast<std::size_t>(k)] = old.orientation[static_cast<std::size_t>(q)];
     const Index r = old.region[static_cast<std::size_t>(q)];
     all.region[static_cast<std::size_t>(k)] = merged.count(r) ? region_id : r;
+    all.template_id[static_cast<std::size_t>(k)] = old.template_id[static_cast<std::size_t>(q)];
   }
   for (Index p = 0; p < n_new; ++p) {
     const Index k = n_keep + p;
@@ -789,6 +821,8 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
     all.on_boundary[static_cast<std::size_t>(k)] = pk.on_boundary[static_cast<std::size_t>(p)];
     all.orientation[static_cast<std::size_t>(k)] = tf.orientation[static_cast<std::size_t>(p)];
     all.region[static_cast<std::size_t>(k)] = region_id;
+    all.template_id[static_cast<std::size_t>(k)] =
+        from_template ? template_ids[static_cast<std::size_t>(p)] : -1;
   }
   std::vector<std::array<Index, 2>> pairs;
   std::vector<std::uint8_t> broken;
@@ -812,60 +846,83 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   }
   Index junction = 0;
   const std::size_t junction_rest_begin = all.rest.size();
-  if (!repack && !merged.empty()) {
-    // Extend: bond old and new DEs across the junction (junction_bonds above). The spheres
-    // facing it are the wall spheres of either side within 2 radii of a face the new
-    // elements share with the region they extend.
-    std::set<Index> fresh(new_elements.begin(), new_elements.end());
-    std::vector<std::array<Point3, 4>> faces;
-    const int npf = nodes_per_face(fe_.mesh.type);
-    for (const SubsetFace& f : subset_boundary_faces(fe_.mesh, adjacency_, new_elements)) {
-      if (f.outside_element < 0 || fresh.count(f.outside_element) ||
-          element_region_[static_cast<std::size_t>(f.outside_element)] != region_id)
-        continue;
-      const std::array<Index, 4> nodes = element_face(fe_.mesh, f.element, f.local_face);
-      std::array<Point3, 4> c;
-      for (int a = 0; a < npf; ++a)
-        c[static_cast<std::size_t>(a)] =
-            fe_.mesh.nodes.row(nodes[static_cast<std::size_t>(a)]).transpose();
-      faces.push_back(c);
-    }
-    const auto facing = [&](Index k) {
-      const Point3 p = all.reference.row(k).transpose();
-      for (const auto& c : faces) {
-        const FaceProjection pr =
-            npf == 4 ? project_onto_q4(c, p) : project_onto_t3({c[0], c[1], c[2]}, p);
-        if (pr.distance <= 2.0 * all.radius[k]) return true;
+  if (!repack && (from_template ? n_keep > 0 : !merged.empty())) {
+    std::vector<std::array<Index, 2>> bonds;
+    if (from_template) {
+      // The template's own bonds between the new DEs and the old ones, those of regions met
+      // only along an edge or at a corner included: the spheres of a cut reach across it,
+      // and the solid is one.
+      std::unordered_map<Index, Index> old_of;
+      for (Index k = 0; k < n_keep; ++k)
+        if (all.template_id[static_cast<std::size_t>(k)] >= 0)
+          old_of.emplace(all.template_id[static_cast<std::size_t>(k)], k);
+      for (Index p = 0; p < n_new; ++p) {
+        const Index tp = template_ids[static_cast<std::size_t>(p)];
+        for (Index q = template_->bond_offset[static_cast<std::size_t>(tp)];
+             q < template_->bond_offset[static_cast<std::size_t>(tp + 1)]; ++q) {
+          const Index b = template_->bond_list[static_cast<std::size_t>(q)];
+          const Index other = template_->packing.pairs(b, 0) == tp ? template_->packing.pairs(b, 1)
+                                                                   : template_->packing.pairs(b, 0);
+          const auto it = old_of.find(other);
+          if (it != old_of.end()) bonds.push_back({it->second, n_keep + p});
+        }
       }
-      return false;
-    };
-    // A plane is crossed by n_b l̄ / 2 isotropic beams of mean length l̄ per unit area, n_b
-    // per unit volume: those of the merged region (its junction beams aside) over its
-    // elements' volume, times the junction's area.
-    double volume = 0.0, area = 0.0, length = 0.0;
-    for (Index e = 0; e < fe_.num_elements(); ++e)
-      if (element_region_[static_cast<std::size_t>(e)] == region_id)
-        volume += element_volume(fe_.mesh, e);
-    for (const auto& c : faces)
-      area += npf == 4 ? 0.5 * (c[2] - c[0]).cross(c[3] - c[1]).norm()
-                       : 0.5 * (c[1] - c[0]).cross(c[2] - c[0]).norm();
-    for (const auto& pr : pairs)
-      if (all.region[static_cast<std::size_t>(pr[0])] == region_id &&
-          all.region[static_cast<std::size_t>(pr[1])] == region_id)
-        length += (all.reference.row(pr[0]) - all.reference.row(pr[1])).norm();
-    // The part was packed against the old DEs, so the new spheres that nest in may touch
-    // the old second layer: every DE facing the junction is a candidate. The gap rule alone
-    // still leaves the junction below the inside density (a packed box against another:
-    // 64 % of a plane inside), so the target stays.
-    const std::size_t target =
-        volume > 0 ? static_cast<std::size_t>(std::lround(0.5 * length / volume * area)) : 0;
-    std::vector<Index> old_c, new_c;
-    for (Index k = 0; k < n_keep; ++k)
-      if (all.region[static_cast<std::size_t>(k)] == region_id && facing(k)) old_c.push_back(k);
-    for (Index p = 0; p < n_new; ++p)
-      if (facing(n_keep + p)) new_c.push_back(n_keep + p);
-    const std::vector<std::array<Index, 2>> bonds = junction_bonds(
-        all.reference, all.radius, old_c, new_c, target, region.report.quality.gap_factor);
+      std::sort(bonds.begin(), bonds.end());
+    } else {
+      // Extend: bond old and new DEs across the junction (junction_bonds above). The spheres
+      // facing it are the wall spheres of either side within 2 radii of a face the new
+      // elements share with the region they extend.
+      std::set<Index> fresh(new_elements.begin(), new_elements.end());
+      std::vector<std::array<Point3, 4>> faces;
+      const int npf = nodes_per_face(fe_.mesh.type);
+      for (const SubsetFace& f : subset_boundary_faces(fe_.mesh, adjacency_, new_elements)) {
+        if (f.outside_element < 0 || fresh.count(f.outside_element) ||
+            element_region_[static_cast<std::size_t>(f.outside_element)] != region_id)
+          continue;
+        const std::array<Index, 4> nodes = element_face(fe_.mesh, f.element, f.local_face);
+        std::array<Point3, 4> c;
+        for (int a = 0; a < npf; ++a)
+          c[static_cast<std::size_t>(a)] =
+              fe_.mesh.nodes.row(nodes[static_cast<std::size_t>(a)]).transpose();
+        faces.push_back(c);
+      }
+      const auto facing = [&](Index k) {
+        const Point3 p = all.reference.row(k).transpose();
+        for (const auto& c : faces) {
+          const FaceProjection pr =
+              npf == 4 ? project_onto_q4(c, p) : project_onto_t3({c[0], c[1], c[2]}, p);
+          if (pr.distance <= 2.0 * all.radius[k]) return true;
+        }
+        return false;
+      };
+      // A plane is crossed by n_b l̄ / 2 isotropic beams of mean length l̄ per unit area, n_b
+      // per unit volume: those of the merged region (its junction beams aside) over its
+      // elements' volume, times the junction's area.
+      double volume = 0.0, area = 0.0, length = 0.0;
+      for (Index e = 0; e < fe_.num_elements(); ++e)
+        if (element_region_[static_cast<std::size_t>(e)] == region_id)
+          volume += element_volume(fe_.mesh, e);
+      for (const auto& c : faces)
+        area += npf == 4 ? 0.5 * (c[2] - c[0]).cross(c[3] - c[1]).norm()
+                         : 0.5 * (c[1] - c[0]).cross(c[2] - c[0]).norm();
+      for (const auto& pr : pairs)
+        if (all.region[static_cast<std::size_t>(pr[0])] == region_id &&
+            all.region[static_cast<std::size_t>(pr[1])] == region_id)
+          length += (all.reference.row(pr[0]) - all.reference.row(pr[1])).norm();
+      // The part was packed against the old DEs, so the new spheres that nest in may touch
+      // the old second layer: every DE facing the junction is a candidate. The gap rule alone
+      // still leaves the junction below the inside density (a packed box against another:
+      // 64 % of a plane inside), so the target stays.
+      const std::size_t target =
+          volume > 0 ? static_cast<std::size_t>(std::lround(0.5 * length / volume * area)) : 0;
+      std::vector<Index> old_c, new_c;
+      for (Index k = 0; k < n_keep; ++k)
+        if (all.region[static_cast<std::size_t>(k)] == region_id && facing(k)) old_c.push_back(k);
+      for (Index p = 0; p < n_new; ++p)
+        if (facing(n_keep + p)) new_c.push_back(n_keep + p);
+      bonds = junction_bonds(all.reference, all.radius, old_c, new_c, target,
+                             region.report.quality.gap_factor);
+    }
     // The old end of a junction beam is relaxed where the FE field of the new elements
     // puts it, not at its reference: the DEs that were coupled to the replaced faces have
     // rolled on them (the lever-arm coupling leaves that mode to the beams) by up to

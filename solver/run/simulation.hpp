@@ -19,6 +19,7 @@
 // refactorised; the coupling forces are solved for the current state.
 #include "solver/coupling/coupled_step.hpp"
 #include "solver/output/results_writer.hpp"
+#include "solver/remesh/packing_template.hpp"
 #include "solver/remesh/region_packing.hpp"
 #include "solver/run/case_file.hpp"
 
@@ -74,6 +75,10 @@ public:
   // touches), whatever the criterion says: for tests and scripted substitutions.
   EventRecord substitute_now(std::span<const Index> elements, double dt);
   const std::vector<Index>& de_region_of_particles() const { return de_region_; }
+  // remesh.packing template: the packing parts are cut from (null before the first event),
+  // and each DE's id in it (−1: packed on its own).
+  const PackingTemplate* packing_template() const { return template_ ? &*template_ : nullptr; }
+  const std::vector<Index>& de_template_ids() const { return de_template_; }
 
   // Energies of the whole run. The coupling work is split out of the external work (FE
   // side tracked to t^{n+1}, the FE's own books to t^n: one step of coupling power apart).
@@ -110,8 +115,9 @@ private:
     std::vector<Quat> orientation;
     MatX2i pairs;
     std::vector<std::uint8_t> broken;
-    std::vector<Index> region;  // per DE
-    std::vector<BeamRest> rest; // ascending beam
+    std::vector<Index> region;      // per DE
+    std::vector<Index> template_id; // per DE: its id in the packing template, or −1
+    std::vector<BeamRest> rest;     // ascending beam
   };
   DeArrays current_de() const;
   void install_de(const DeArrays& a, bool strict_interface); // install_model + install_coupling
@@ -137,8 +143,11 @@ private:
   double bond_gap_factor_ = 0.0;       // ε of the region packings so far (largest), for extensions
   std::unique_ptr<SubstitutionCriterion> criterion_;
   std::unique_ptr<DemModel> de_;
-  std::vector<Index> de_bc_index_;  // per case BC: index in the DEM, or −1
-  std::vector<Index> de_region_;    // per DE
+  std::vector<Index> de_bc_index_; // per case BC: index in the DEM, or −1
+  std::vector<Index> de_region_;   // per DE
+  std::vector<Index> de_template_; // per DE: template id or −1
+  // remesh.packing template: one packing of the whole mesh, made at the first event.
+  std::optional<PackingTemplate> template_;
   std::vector<BeamRest> beam_rest_; // of the installed model
   std::vector<Index> element_region_;
   Index next_region_ = 0;

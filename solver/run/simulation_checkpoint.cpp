@@ -118,6 +118,7 @@ void Simulation::save_state(StateArchive& a) const {
   a.put(p + "de/on_boundary", std::span<const std::uint8_t>(d.on_boundary));
   a.put_matrix(p + "de/pairs", d.pairs);
   a.put(p + "de/region", std::span<const std::int64_t>(de_region_));
+  a.put(p + "de/template", std::span<const std::int64_t>(de_template_));
   // Junction beams relaxed off their ends' references: beam, then x_i, q_i, x_j, q_j
   // (quaternions as x, y, z, w).
   Eigen::Matrix<double, Eigen::Dynamic, 14, Eigen::RowMajor> rest(static_cast<Index>(d.rest.size()),
@@ -150,8 +151,9 @@ void Simulation::restore_state(const StateArchive& a) {
     d.on_boundary = a.bytes(p + "de/on_boundary");
     d.pairs = a.matrix<MatX2i>(p + "de/pairs");
     d.region = to_index(a.integers(p + "de/region"));
+    d.template_id = to_index(a.integers(p + "de/template"));
     if (d.radius.size() != n || static_cast<Index>(d.on_boundary.size()) != n ||
-        static_cast<Index>(d.region.size()) != n)
+        static_cast<Index>(d.region.size()) != n || static_cast<Index>(d.template_id.size()) != n)
       throw_input("checkpoint: the DE arrays disagree on the particle count (", n, ")");
     for (Index b = 0; b < d.pairs.rows(); ++b)
       if (d.pairs(b, 0) < 0 || d.pairs(b, 1) >= n || d.pairs(b, 0) >= d.pairs(b, 1))

@@ -250,3 +250,45 @@ TEST(CouplingInterface, RegionWithoutCoupledDEIsAnError) {
                                        wrong.packing.on_boundary),
                InputError);
 }
+
+// A coupled DE whose translation along x a condition holds: its x row is the condition's
+// (inert, Λ_x = 0), the other rows still hold. Pulling the face to the DE through the FE
+// nodes and the DE's rotation, the row fought the condition: on the Kalthoff symmetry
+// plane a DE centred 2 % of its radius off its face got Λ = 1.4e7 N there.
+TEST(CoupledStep, RowOfAComponentAConditionHoldsIsLeftToIt) {
+  CoupledBar bar;
+  CouplingInterface iface = bar.coupling.interface();
+  ASSERT_GT(iface.points.size(), 4u);
+  const Index held = iface.points[2].particle;
+  bar.de->add_boundary_condition(
+      KinematicBC("hold x", {held}).velocity(0, TimeFunction::constant(0.0)));
+  const Index inert_before = bar.coupling.num_inert_rows();
+  bar.coupling = LagrangeCoupling(iface, bar.fe, bar.fs, *bar.de, true);
+  EXPECT_EQ(bar.coupling.num_inert_rows(), inert_before + 1);
+  for (Index i = 0; i < bar.fe.num_nodes(); ++i)
+    if (bar.fs.node_active[i])
+      bar.fs.v.row(i) = Vec3(0.1 * std::sin(300 * bar.fe.mesh.nodes(i, 2)), 0.05, -0.2).transpose();
+  initialize_state(bar.fe, bar.fs);
+  bar.start();
+  double lambda_x = 0, others = 0;
+  for (int s = 0; s < 200; ++s) {
+    bar.step();
+    const MatX3d& vf = bar.fs.v;
+    const ParticleState& ps = bar.de->particles();
+    for (std::size_t k = 0; k < iface.points.size(); ++k) {
+      const CouplingPoint& cp = iface.points[k];
+      const Vec3 d = cp.point - ps.reference.row(cp.particle).transpose();
+      Vec3 r = -ps.velocity.row(cp.particle).transpose() -
+               ps.angular_velocity.row(cp.particle).transpose().cross(d);
+      for (int a = 0; a < cp.num_nodes; ++a) r += cp.shape[a] * vf.row(cp.nodes[a]).transpose();
+      if (cp.particle == held) {
+        lambda_x = std::max(lambda_x, std::abs(bar.coupling.multipliers()(Index(k), 0)));
+        r[0] = 0.0;
+      }
+      others = std::max(others, r.cwiseAbs().maxCoeff());
+    }
+  }
+  EXPECT_EQ(lambda_x, 0.0);
+  EXPECT_LT(others, 1e-11);
+  EXPECT_EQ(bar.de->particles().velocity(held, 0), 0.0);
+}

@@ -144,8 +144,10 @@ Index beams_crossing(const DemModel& de, double z0) {
 // packings' own gap alone the junction had 19 beams here against 109 and 117 inside (a weak
 // plane); bonded to the inside density it is limited by the pairs the wall layers offer
 // within the cooker's reach (gap ≤ 0.4 (r_i + r_j)), about three quarters of it.
-TEST(RemeshEvent, ExtendJunctionIsCrossedLikeThePackingsInside) {
-  Simulation sim(block_case("extend"), fs::path(FDEM_DATA_DIR));
+TEST(RemeshEvent, PerRegionExtendJunctionIsCrossedLikeThePackingsInside) {
+  CaseFile c = block_case("extend");
+  c.remesh.packing = "per_region";
+  Simulation sim(c, fs::path(FDEM_DATA_DIR));
   const double dt = sim.stable_step();
   sim.start(dt);
   sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
@@ -161,6 +163,45 @@ TEST(RemeshEvent, ExtendJunctionIsCrossedLikeThePackingsInside) {
               static_cast<long long>(inside_new));
   EXPECT_GT(static_cast<double>(junction),
             0.7 * static_cast<double>(std::min(inside_old, inside_new)));
+}
+
+// Cut from one packing of the block (remesh.packing template, the default), the two parts
+// of an extend event are one lattice: the model's beams are exactly the template's bonds
+// between the DEs it holds, and the junction is crossed by as many beams as the planes
+// inside.
+TEST(RemeshEvent, TemplateExtendPartsAreOnePacking) {
+  Simulation sim(block_case("extend"), fs::path(FDEM_DATA_DIR));
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
+  sim.start(sim.stable_step());
+  const EventRecord ev = sim.substitute_now(elements_in(sim, 0.04, 0.08), sim.stable_step());
+  ASSERT_GT(ev.des_added, 100);
+  const PackingTemplate* t = sim.packing_template();
+  ASSERT_NE(t, nullptr);
+  // The whole block is DE now: every template DE once, every template bond once.
+  const std::vector<Index>& ids = sim.de_template_ids();
+  ASSERT_EQ(static_cast<Index>(ids.size()), t->size());
+  std::set<std::pair<Index, Index>> model, packing;
+  const MatX2i& pairs = sim.de()->beams().pairs;
+  for (Index b = 0; b < pairs.rows(); ++b) {
+    const Index i = ids[static_cast<std::size_t>(pairs(b, 0))];
+    const Index j = ids[static_cast<std::size_t>(pairs(b, 1))];
+    ASSERT_GE(std::min(i, j), 0);
+    model.insert({std::min(i, j), std::max(i, j)});
+  }
+  for (Index b = 0; b < t->packing.num_bonds(); ++b)
+    packing.insert({t->packing.pairs(b, 0), t->packing.pairs(b, 1)});
+  EXPECT_EQ(static_cast<Index>(model.size()), pairs.rows()); // no beam twice
+  EXPECT_EQ(model, packing);
+  const Index junction = beams_crossing(*sim.de(), 0.04);
+  const Index inside_old = beams_crossing(*sim.de(), 0.025);
+  const Index inside_new = beams_crossing(*sim.de(), 0.055);
+  std::printf("beams crossing z = 0.025: %lld, the junction z = 0.04: %lld, z = 0.055: %lld\n",
+              static_cast<long long>(inside_old), static_cast<long long>(junction),
+              static_cast<long long>(inside_new));
+  EXPECT_GT(static_cast<double>(junction),
+            0.9 * static_cast<double>(std::min(inside_old, inside_new)));
 }
 
 // A junction beam of an extend event starts with the strain the FE field has along it,
@@ -279,6 +320,7 @@ TEST(RemeshEvent, ExtensionPartsAreBondedByTheCalibratedGapFactor) {
   for (const std::string rule : {"calibrated", "coordination"}) {
     CaseFile c = base;
     c.de.bond_rule = rule;
+    c.remesh.packing = "per_region"; // the rule is for parts packed on their own
     Simulation sim(c, fs::path(FDEM_DATA_DIR));
     const double dt = sim.stable_step();
     sim.start(dt);

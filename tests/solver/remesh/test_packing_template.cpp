@@ -1,0 +1,163 @@
+// Parts cut from one packing of the mesh (remesh.packing template): every DE is filed under
+// the element holding its centre, two parts cut side by side hold exactly the DEs and
+// bonds of the part cut as one (their junction is the packing's own bonds), a part carries
+// the mass of its elements, and its on_boundary DEs are those within (1 + ε) r of its
+// faces and those whose template bonds the cut took.
+#include "shared/mesh/boundary_shell.hpp"
+#include "shared/mesh/generators.hpp"
+#include "shared/util/error.hpp"
+#include "solver/remesh/field_transfer.hpp"
+#include "solver/remesh/packing_template.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numbers>
+#include <set>
+
+using namespace fdem;
+
+namespace {
+
+struct Box {
+  VolumeMesh mesh;
+  FaceAdjacency adjacency;
+  PackingTemplate t;
+};
+
+// 12 x 6 x 6 mm in 3 mm H8 cells, spheres of 0.5 mm ± 25 %.
+Box box() {
+  Box b;
+  b.mesh = make_box(Vec3(0, 0, 0), Vec3(0.012, 0.006, 0.006), {4, 2, 2}, ElementType::H8);
+  b.adjacency = build_face_adjacency(b.mesh);
+  CookConfig cook;
+  cook.radii.mean = 0.5e-3;
+  cook.radii.spread = 0.25;
+  cook.seed = 7;
+  b.t = make_packing_template(b.mesh, b.adjacency, cook);
+  return b;
+}
+
+std::vector<Index> elements_below_x(const VolumeMesh& mesh, double x, bool below) {
+  std::vector<Index> out;
+  for (Index e = 0; e < mesh.num_elements(); ++e) {
+    double cx = 0.0;
+    for (int a = 0; a < 8; ++a) cx += mesh.nodes(mesh.elements(e, a), 0) / 8.0;
+    if ((cx < x) == below) out.push_back(e);
+  }
+  return out;
+}
+
+std::set<std::pair<Index, Index>> template_bonds(const PackedRegion& r,
+                                                 const std::vector<Index>& ids) {
+  std::set<std::pair<Index, Index>> out;
+  for (Index b = 0; b < r.packing.num_bonds(); ++b)
+    out.insert({ids[static_cast<std::size_t>(r.packing.pairs(b, 0))],
+                ids[static_cast<std::size_t>(r.packing.pairs(b, 1))]});
+  return out;
+}
+
+} // namespace
+
+TEST(PackingTemplate, EveryDeIsFiledUnderTheElementHoldingItsCentre) {
+  const Box b = box();
+  ASSERT_GT(b.t.size(), 300);
+  EXPECT_EQ(b.t.element_offset.back(), b.t.size());
+  std::vector<int> seen(static_cast<std::size_t>(b.t.size()), 0);
+  for (Index e = 0; e < b.mesh.num_elements(); ++e)
+    for (Index k = b.t.element_offset[static_cast<std::size_t>(e)];
+         k < b.t.element_offset[static_cast<std::size_t>(e + 1)]; ++k) {
+      const Index p = b.t.element_members[static_cast<std::size_t>(k)];
+      ++seen[static_cast<std::size_t>(p)];
+      EXPECT_EQ(b.t.element[static_cast<std::size_t>(p)], e);
+      EXPECT_TRUE(local_coordinates(b.mesh, e, b.t.packing.position.row(p).transpose()).inside)
+          << "DE " << p << " filed under element " << e;
+    }
+  EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int s) { return s == 1; }));
+  // Each bond is listed under both its ends.
+  EXPECT_EQ(b.t.bond_offset.back(), 2 * b.t.packing.num_bonds());
+}
+
+TEST(PackingTemplate, PartsCutSideBySideAreThePartCutAsOne) {
+  const Box b = box();
+  const std::vector<Index> left = elements_below_x(b.mesh, 0.006, true);
+  const std::vector<Index> right = elements_below_x(b.mesh, 0.006, false);
+  std::vector<Index> both(left);
+  both.insert(both.end(), right.begin(), right.end());
+  std::vector<Index> ids_l, ids_r, ids_b;
+  const PackedRegion l = cut_from_template(b.t, b.mesh, b.adjacency, left, 8000, "left", ids_l);
+  const PackedRegion r = cut_from_template(b.t, b.mesh, b.adjacency, right, 8000, "right", ids_r);
+  const PackedRegion a = cut_from_template(b.t, b.mesh, b.adjacency, both, 8000, "both", ids_b);
+  std::vector<Index> joined(ids_l);
+  joined.insert(joined.end(), ids_r.begin(), ids_r.end());
+  std::sort(joined.begin(), joined.end());
+  EXPECT_EQ(joined, ids_b);
+  EXPECT_EQ(static_cast<Index>(ids_b.size()), b.t.size());
+
+  // Bonds: left's + right's + the template's across the cut = the whole part's.
+  const std::set<Index> in_left(ids_l.begin(), ids_l.end());
+  std::set<std::pair<Index, Index>> joint = template_bonds(l, ids_l);
+  const std::set<std::pair<Index, Index>> rb = template_bonds(r, ids_r);
+  joint.insert(rb.begin(), rb.end());
+  Index across = 0;
+  for (Index k = 0; k < b.t.packing.num_bonds(); ++k) {
+    const Index i = b.t.packing.pairs(k, 0), j = b.t.packing.pairs(k, 1);
+    if (in_left.count(i) != in_left.count(j)) {
+      joint.insert({i, j});
+      ++across;
+    }
+  }
+  EXPECT_GT(across, 20);
+  EXPECT_EQ(joint, template_bonds(a, ids_b));
+  EXPECT_EQ(a.packing.num_bonds(), b.t.packing.num_bonds());
+
+  // Each part carries the mass of its elements.
+  for (const PackedRegion* p : {&l, &r, &a}) {
+    const double m =
+        p->density * 4.0 / 3.0 * std::numbers::pi * p->packing.radius.array().cube().sum();
+    EXPECT_NEAR(m, 8000 * p->volume, 1e-12 * 8000 * p->volume);
+  }
+}
+
+TEST(PackingTemplate, OnBoundaryMarksTheDesAtThePartsFacesAndAcrossTheCut) {
+  const Box b = box();
+  const std::vector<Index> left = elements_below_x(b.mesh, 0.006, true);
+  std::vector<Index> ids;
+  const PackedRegion l = cut_from_template(b.t, b.mesh, b.adjacency, left, 8000, "left", ids);
+  const std::set<Index> in_part(ids.begin(), ids.end());
+  std::vector<std::uint8_t> bonded_across(static_cast<std::size_t>(b.t.size()), 0);
+  for (Index k = 0; k < b.t.packing.num_bonds(); ++k) {
+    const Index i = b.t.packing.pairs(k, 0), j = b.t.packing.pairs(k, 1);
+    if (in_part.count(i) != in_part.count(j))
+      bonded_across[static_cast<std::size_t>(i)] = bonded_across[static_cast<std::size_t>(j)] = 1;
+  }
+  // The part is the box [0, 6] x [0, 6] x [0, 6] mm: its faces are the planes x = 0, 6 mm, ...
+  Index flagged = 0, cut_side = 0, by_bond = 0;
+  for (Index k = 0; k < l.packing.num_particles(); ++k) {
+    const Vec3 x = l.packing.position.row(k).transpose();
+    const double depth =
+        std::min({x.x(), 0.006 - x.x(), x.y(), 0.006 - x.y(), x.z(), 0.006 - x.z()});
+    const bool near = depth <= (1.0 + b.t.gap_factor) * l.packing.radius[k];
+    const bool across = bonded_across[static_cast<std::size_t>(ids[static_cast<std::size_t>(k)])];
+    EXPECT_EQ(l.packing.on_boundary[static_cast<std::size_t>(k)] != 0, near || across)
+        << "DE " << k;
+    flagged += near || across;
+    by_bond += across && !near;
+    // A cut, not a wall: centres come closer to the cut face than one radius.
+    if (0.006 - x.x() < 0.5 * l.packing.radius[k]) ++cut_side;
+  }
+  EXPECT_GT(flagged, 50);
+  EXPECT_GT(by_bond, 0); // deeper than (1 + ε) r under the cut, bonded across it
+  EXPECT_GT(cut_side, 3);
+}
+
+TEST(PackingTemplate, BadPartsAreInputErrors) {
+  const Box b = box();
+  std::vector<Index> ids;
+  EXPECT_THROW(cut_from_template(b.t, b.mesh, b.adjacency, std::vector<Index>{}, 8000, "p", ids),
+               InputError);
+  EXPECT_THROW(cut_from_template(b.t, b.mesh, b.adjacency, std::vector<Index>{99}, 8000, "p", ids),
+               InputError);
+  EXPECT_THROW(cut_from_template(b.t, b.mesh, b.adjacency, std::vector<Index>{0}, 0.0, "p", ids),
+               InputError);
+}
