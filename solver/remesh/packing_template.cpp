@@ -71,8 +71,8 @@ PackingTemplate make_packing_template(const VolumeMesh& mesh, const FaceAdjacenc
 
 PackedRegion cut_from_template(const PackingTemplate& t, const VolumeMesh& mesh,
                                const FaceAdjacency& adjacency, std::span<const Index> elements,
-                               double fe_density, const std::string& what,
-                               std::vector<Index>& ids) {
+                               double fe_density, const std::string& what, std::vector<Index>& ids,
+                               const std::function<bool(Index)>& coupled_across) {
   if (elements.empty()) throw_input(what, ": no element to fill");
   if (!(fe_density > 0.0)) throw_input(what, ": FE density ", fe_density, " (allowed > 0)");
   PackedRegion out;
@@ -158,15 +158,18 @@ PackedRegion cut_from_template(const PackingTemplate& t, const VolumeMesh& mesh,
       }
       if (flagged) break;
     }
-    // So is a DE bonded in the template across the part's boundary: the cut took that bond,
-    // and the coupling stands in for it (left free, the layer under the cut was soft).
+    // So is a DE bonded in the template into an element across the part's boundary that
+    // stays FE: the cut took that bond, and the coupling stands in for it (left free, the
+    // layer under the cut was soft: the reduced coupled bar's reaction fell 1.6 % below the
+    // all-DE bar's, 1.4 % above it flagged).
     const Index p = ids[static_cast<std::size_t>(k)];
     for (Index q = t.bond_offset[static_cast<std::size_t>(p)];
          !flagged && q < t.bond_offset[static_cast<std::size_t>(p + 1)]; ++q) {
       const Index b = t.bond_list[static_cast<std::size_t>(q)];
       const Index other =
           t.packing.pairs(b, 0) == p ? t.packing.pairs(b, 1) : t.packing.pairs(b, 0);
-      flagged = !in_part.count(t.element[static_cast<std::size_t>(other)]);
+      const Index oe = t.element[static_cast<std::size_t>(other)];
+      flagged = !in_part.count(oe) && (!coupled_across || coupled_across(oe));
     }
     pk.on_boundary[static_cast<std::size_t>(k)] = flagged ? 1 : 0;
   }

@@ -1063,12 +1063,13 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
       vf += cp.shape[k] * fs_.v.row(cp.nodes[k]).transpose();
     }
     in.coupled.push_back(cp.particle);
-    // A coupled DE whose face point the FE puts more than half its radius from where the
+    // A coupled DE whose face point the FE puts more than 0.3 of its radius from where the
     // transfer put it is not moved there: corrections are of small misalignments (up to
     // 0.2 radii measured), and on the reduced notched plate a part substituted beside the
     // open crack was moved whole by 1.2 radii, which loaded its junction (a 42 % energy
-    // jump).
-    in.target_reach.push_back(0.5 * a.radius[cp.particle]);
+    // jump). Cut from the template, a part of that plate in an element the crack had
+    // sheared took 0.4 r moves under half a radius of reach: a 13.8 % jump (1.0 % at 0.3).
+    in.target_reach.push_back(0.3 * a.radius[cp.particle]);
     targets.emplace_back(uf - theta.row(cp.particle).transpose().cross(d),
                          vf - w.row(cp.particle).transpose().cross(d));
   }
@@ -1091,7 +1092,7 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
   de_->set_velocities(v, w);
   if (r.left_free > 0)
     log::warn("compatibility correction: ", r.left_free,
-              " coupled DEs would move by more than half their radius onto their FE faces; "
+              " coupled DEs would move by more than 0.3 of their radius onto their FE faces; "
               "solved for like the free ones instead");
   log::info("compatibility correction: ", in.coupled.size(), " coupled DEs moved by up to ",
             r.max_coupled_change, " m, the others by up to ", r.max_change, " m");
