@@ -122,7 +122,8 @@ double LagrangeCoupling::max_velocity_mismatch(const FemState& fs, const DemMode
     const Vec3 w = ps.angular_velocity.row(cp.particle).transpose();
     Vec3 r = -ps.velocity.row(cp.particle).transpose() - w.cross(arm_[k]);
     for (int a = 0; a < cp.num_nodes; ++a) r += cp.shape[a] * vf.row(cp.nodes[a]).transpose();
-    worst = std::max(worst, r.cwiseAbs().maxCoeff());
+    for (int c = 0; c < 3; ++c)
+      if (!inert_[3 * k + c]) worst = std::max(worst, std::abs(r[c]));
   }
   return worst;
 }

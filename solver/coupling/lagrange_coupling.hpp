@@ -65,7 +65,7 @@ public:
   // (DemModel::add_coupling_force). The caller then computes the FE accelerations.
   void apply(const FemModel& fe, FemState& fs, DemModel& de, double h, bool half_step);
 
-  // max over rows of |C v| with the same velocity choice as apply().
+  // max over the enforced (not inert) rows of |C v| with the same velocity choice as apply().
   double max_velocity_mismatch(const FemState& fs, const DemModel& de, bool half_step) const;
 
   // Λ of the last apply(), (P, 3): the force the FE face receives at each point

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <numeric>
 #include <set>
 #include <unordered_map>
@@ -145,23 +146,23 @@ PackedRegion cut_from_template(const PackingTemplate& t, const VolumeMesh& mesh,
       const Index nb = adjacency.across(e, lf);
       if (nb >= 0 && in_part.count(nb)) near.push_back(nb);
     }
-    bool flagged = false;
+    double depth = std::numeric_limits<double>::infinity();
     for (const Index m : near) {
       const auto at = std::lower_bound(out.elements.begin(), out.elements.end(), m);
       for (const auto& c : faces_of[static_cast<std::size_t>(at - out.elements.begin())]) {
         const FaceProjection pr =
             npf == 4 ? project_onto_q4(c, x) : project_onto_t3({c[0], c[1], c[2]}, x);
-        if (pr.distance <= reach) {
-          flagged = true;
-          break;
-        }
+        depth = std::min(depth, pr.distance);
       }
-      if (flagged) break;
     }
+    bool flagged = depth <= reach;
     // So is a DE bonded in the template into an element across the part's boundary that
-    // stays FE: the cut took that bond, and the coupling stands in for it (left free, the
+    // stays FE: the cut took that bond, and the coupling stands in for it. Left free, the
     // layer under the cut was soft: the reduced coupled bar's reaction fell 1.6 % below the
-    // all-DE bar's, 1.4 % above it flagged).
+    // all-DE bar's (1.4 % above it coupled), and a plane wave's reflection was 0.27 against
+    // 0.17. The coupled layer moves with its face point, though, so the beams under it take
+    // the normal strain it does not: the Kalthoff case at r = 0.5 mm broke 3,041 beams
+    // against 2,677 (docs/remeshing.md).
     const Index p = ids[static_cast<std::size_t>(k)];
     for (Index q = t.bond_offset[static_cast<std::size_t>(p)];
          !flagged && q < t.bond_offset[static_cast<std::size_t>(p + 1)]; ++q) {

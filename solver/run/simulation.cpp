@@ -644,8 +644,10 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
                       template_->size(), " (the checkpoint is from another case or version)");
     }
     try {
-      packed = cut_from_template(*template_, fe_.mesh, adjacency_, pack_elements, fe_density_,
-                                 initial ? "de.initial_region" : "substitution", template_ids);
+      packed = cut_from_template(
+          *template_, fe_.mesh, adjacency_, pack_elements, fe_density_,
+          initial ? "de.initial_region" : "substitution", template_ids,
+          [&](Index e) { return fs_.element_active[static_cast<std::size_t>(e)] != 0; });
     } catch (const std::runtime_error& e) {
       // Elements smaller than the spheres may hold none: the caller grows the region.
       if (initial) throw;

@@ -149,6 +149,22 @@ TEST(PackingTemplate, OnBoundaryMarksTheDesAtThePartsFacesAndAcrossTheCut) {
   EXPECT_GT(flagged, 50);
   EXPECT_GT(by_bond, 0); // deeper than (1 + ε) r under the cut, bonded across it
   EXPECT_GT(cut_side, 3);
+
+  // Bonds into elements that do not stay FE (here: none does) flag nothing.
+  std::vector<Index> ids2;
+  const PackedRegion l2 = cut_from_template(b.t, b.mesh, b.adjacency, left, 8000, "left", ids2,
+                                            [](Index) { return false; });
+  ASSERT_EQ(ids2, ids);
+  Index flagged2 = 0;
+  for (Index k = 0; k < l2.packing.num_particles(); ++k) {
+    const Vec3 x = l2.packing.position.row(k).transpose();
+    const double depth =
+        std::min({x.x(), 0.006 - x.x(), x.y(), 0.006 - x.y(), x.z(), 0.006 - x.z()});
+    const bool near = depth <= (1.0 + b.t.gap_factor) * l2.packing.radius[k];
+    EXPECT_EQ(l2.packing.on_boundary[static_cast<std::size_t>(k)] != 0, near) << "DE " << k;
+    flagged2 += near;
+  }
+  EXPECT_EQ(flagged2, flagged - by_bond);
 }
 
 TEST(PackingTemplate, BadPartsAreInputErrors) {
