@@ -376,6 +376,19 @@ std::vector<std::vector<Index>> extend_pieces(const VolumeMesh& mesh,
 
 } // namespace
 
+void Simulation::make_template() {
+  try {
+    // The case's seed, not the event counter: a resumed run makes the same template.
+    template_ = make_packing_template(fe_.mesh, adjacency_,
+                                      cook_config(static_cast<std::uint64_t>(c_.de.seed)));
+  } catch (const InputError& e) {
+    throw_input("remesh.packing template (one packing of the whole mesh): ", e.what(),
+                "; remesh.packing per_region packs only the substituted parts");
+  }
+  log::info("packing template: ", template_->size(), " DEs, ", template_->packing.num_bonds(),
+            " bonds over the whole mesh in ", template_->seconds, " s");
+}
+
 CookConfig Simulation::cook_config(std::uint64_t seed) const {
   CookConfig cook;
   cook.radii.kind = radius_kind_from_string(c_.de.radius_distribution);
@@ -465,6 +478,12 @@ Simulation::Simulation(CaseFile c, fs::path case_dir)
                            c_.remesh.criterion, c_.remesh.threshold))
                      : nullptr;
   }
+
+  // The template is made before the run, so that a body too large to pack whole is refused
+  // before any output is written.
+  if (c_.remesh.coalescence == "extend" && c_.remesh.packing == "template" &&
+      (c_.remesh.enabled || c_.de.initial_region != "none"))
+    make_template();
 
   if (c_.de.initial_region != "none") {
     std::vector<Index> elements;
@@ -630,19 +649,7 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   std::optional<PackedRegion> packed;
   std::vector<Index> template_ids; // of the new DEs, with from_template
   if (from_template) {
-    if (!template_) {
-      // The case's seed, not the event counter: a resumed run makes the same template.
-      template_ = make_packing_template(fe_.mesh, adjacency_,
-                                        cook_config(static_cast<std::uint64_t>(c_.de.seed)));
-      log::info("packing template: ", template_->size(), " DEs, ", template_->packing.num_bonds(),
-                " bonds over the whole mesh in ", template_->seconds, " s");
-      // DEs restored from a checkpoint name their template ids; a different template (another
-      // case or version) would bond them to the wrong spheres.
-      for (const Index id : de_template_)
-        if (id >= template_->size())
-          throw_input("checkpoint: a DE names template DE ", id, " but the template holds ",
-                      template_->size(), " (the checkpoint is from another case or version)");
-    }
+    if (!template_) make_template();
     try {
       packed = cut_from_template(
           *template_, fe_.mesh, adjacency_, pack_elements, fe_density_,

@@ -126,6 +126,7 @@ private:
   EventRecord substitute(const std::vector<Index>& new_elements,
                          const std::vector<Index>& merged_regions, double dt, bool initial);
   CookConfig cook_config(std::uint64_t seed) const;
+  void make_template(); // remesh.packing template
   // Moves the DEs from first_new on so the coupled ones sit on the FE faces (sec. 5.3),
   // keeping the forces of the beams on them except `ignored_beams`.
   void correct_new_des(const DeArrays& installed, Index first_new,

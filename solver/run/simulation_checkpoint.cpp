@@ -152,6 +152,13 @@ void Simulation::restore_state(const StateArchive& a) {
     d.pairs = a.matrix<MatX2i>(p + "de/pairs");
     d.region = to_index(a.integers(p + "de/region"));
     d.template_id = to_index(a.integers(p + "de/template"));
+    // A different template (another case or version) would bond these DEs to the wrong
+    // spheres at the next event.
+    for (const Index id : d.template_id)
+      if (id < -1 || (id >= 0 && (!template_ || id >= template_->size())))
+        throw_input("checkpoint: a DE names template DE ", id, " but this case's template holds ",
+                    template_ ? template_->size() : 0,
+                    " (the checkpoint is from another case or version)");
     if (d.radius.size() != n || static_cast<Index>(d.on_boundary.size()) != n ||
         static_cast<Index>(d.region.size()) != n || static_cast<Index>(d.template_id.size()) != n)
       throw_input("checkpoint: the DE arrays disagree on the particle count (", n, ")");

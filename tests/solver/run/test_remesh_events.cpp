@@ -6,6 +6,7 @@
 #include "shared/config/parameters.hpp"
 #include "shared/io/calibration_cache.hpp"
 #include "shared/io/h5.hpp"
+#include "shared/util/error.hpp"
 #include "solver/common/state_archive.hpp"
 #include "solver/remesh/field_transfer.hpp"
 #include "solver/run/run_case.hpp"
@@ -499,5 +500,20 @@ TEST(KalthoffCase, FirstSubstitutionAtTheTipAfterTheWaveArrives) {
                 static_cast<long long>(x.rows()), 1e3 * c.x(), 1e3 * c.y());
     EXPECT_LT(std::hypot(c.x() - 0.05, c.y() - 0.025), 0.02);
     break;
+  }
+}
+
+// A body whose one packing would be absurdly large is refused when the case is set up,
+// with the way out named, not at the first event in the middle of a run.
+TEST(RemeshEvent, TemplateTooLargeToPackIsRefusedAtTheStart) {
+  CaseFile c = block_case("extend");
+  c.de.radius_mean = 2e-5; // ~10⁹ spheres in the block
+  try {
+    Simulation sim(c, fs::path(FDEM_DATA_DIR));
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("remesh.packing template"), std::string::npos) << what;
+    EXPECT_NE(what.find("per_region"), std::string::npos) << what;
   }
 }
