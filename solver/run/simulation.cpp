@@ -385,6 +385,7 @@ void Simulation::make_template() {
     throw_input("remesh.packing template (one packing of the whole mesh): ", e.what(),
                 "; remesh.packing per_region packs only the substituted parts");
   }
+  pack_seconds_ += template_->seconds;
   log::info("packing template: ", template_->size(), " DEs, ", template_->packing.num_bonds(),
             " bonds over the whole mesh in ", template_->seconds, " s");
 }
