@@ -140,6 +140,30 @@ Index beams_crossing(const DemModel& de, double z0) {
   return n;
 }
 
+// The block's lower half (z < 0.04) substituted, then its upper half: the second event's
+// record.
+EventRecord halves_substituted(Simulation& sim) {
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
+  sim.start(sim.stable_step());
+  return sim.substitute_now(elements_in(sim, 0.04, 0.08), sim.stable_step());
+}
+
+// Beams crossing the junction z = 0.04 and planes inside each half, a few radii from the
+// junction and from the ends.
+struct Crossings {
+  Index junction = 0, inside_old = 0, inside_new = 0;
+  double inside() const { return static_cast<double>(std::min(inside_old, inside_new)); }
+};
+Crossings junction_crossings(const DemModel& de) {
+  Crossings c{beams_crossing(de, 0.04), beams_crossing(de, 0.025), beams_crossing(de, 0.055)};
+  std::printf("beams crossing z = 0.025: %lld, the junction z = 0.04: %lld, z = 0.055: %lld\n",
+              static_cast<long long>(c.inside_old), static_cast<long long>(c.junction),
+              static_cast<long long>(c.inside_new));
+  return c;
+}
+
 // The junction of an extend event is crossed by nearly as many beams as a plane inside
 // either packing. The two wall layers that meet there do not interlock: bonded with the
 // packings' own gap alone the junction had 19 beams here against 109 and 117 inside (a weak
@@ -149,21 +173,9 @@ TEST(RemeshEvent, PerRegionExtendJunctionIsCrossedLikeThePackingsInside) {
   CaseFile c = block_case("extend");
   c.remesh.packing = "per_region";
   Simulation sim(c, fs::path(FDEM_DATA_DIR));
-  const double dt = sim.stable_step();
-  sim.start(dt);
-  sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
-  sim.start(sim.stable_step());
-  const EventRecord ev = sim.substitute_now(elements_in(sim, 0.04, 0.08), sim.stable_step());
-  ASSERT_GT(ev.des_added, 100);
-  const Index junction = beams_crossing(*sim.de(), 0.04);
-  // Planes inside each packing, a few radii from the junction and from the ends.
-  const Index inside_old = beams_crossing(*sim.de(), 0.025);
-  const Index inside_new = beams_crossing(*sim.de(), 0.055);
-  std::printf("beams crossing z = 0.025: %lld, the junction z = 0.04: %lld, z = 0.055: %lld\n",
-              static_cast<long long>(inside_old), static_cast<long long>(junction),
-              static_cast<long long>(inside_new));
-  EXPECT_GT(static_cast<double>(junction),
-            0.7 * static_cast<double>(std::min(inside_old, inside_new)));
+  ASSERT_GT(halves_substituted(sim).des_added, 100);
+  const Crossings x = junction_crossings(*sim.de());
+  EXPECT_GT(static_cast<double>(x.junction), 0.7 * x.inside());
 }
 
 // Cut from one packing of the block (remesh.packing template, the default), the two parts
@@ -172,12 +184,7 @@ TEST(RemeshEvent, PerRegionExtendJunctionIsCrossedLikeThePackingsInside) {
 // inside.
 TEST(RemeshEvent, TemplateExtendPartsAreOnePacking) {
   Simulation sim(block_case("extend"), fs::path(FDEM_DATA_DIR));
-  const double dt = sim.stable_step();
-  sim.start(dt);
-  sim.substitute_now(elements_in(sim, 0.0, 0.04), dt);
-  sim.start(sim.stable_step());
-  const EventRecord ev = sim.substitute_now(elements_in(sim, 0.04, 0.08), sim.stable_step());
-  ASSERT_GT(ev.des_added, 100);
+  ASSERT_GT(halves_substituted(sim).des_added, 100);
   const PackingTemplate* t = sim.packing_template();
   ASSERT_NE(t, nullptr);
   // The whole block is DE now: every template DE once, every template bond once.
@@ -195,14 +202,8 @@ TEST(RemeshEvent, TemplateExtendPartsAreOnePacking) {
     packing.insert({t->packing.pairs(b, 0), t->packing.pairs(b, 1)});
   EXPECT_EQ(static_cast<Index>(model.size()), pairs.rows()); // no beam twice
   EXPECT_EQ(model, packing);
-  const Index junction = beams_crossing(*sim.de(), 0.04);
-  const Index inside_old = beams_crossing(*sim.de(), 0.025);
-  const Index inside_new = beams_crossing(*sim.de(), 0.055);
-  std::printf("beams crossing z = 0.025: %lld, the junction z = 0.04: %lld, z = 0.055: %lld\n",
-              static_cast<long long>(inside_old), static_cast<long long>(junction),
-              static_cast<long long>(inside_new));
-  EXPECT_GT(static_cast<double>(junction),
-            0.9 * static_cast<double>(std::min(inside_old, inside_new)));
+  const Crossings x = junction_crossings(*sim.de());
+  EXPECT_GT(static_cast<double>(x.junction), 0.9 * x.inside());
 }
 
 // A junction beam of an extend event starts with the strain the FE field has along it,
