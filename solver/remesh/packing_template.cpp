@@ -166,9 +166,7 @@ PackedRegion cut_from_template(const PackingTemplate& t, const VolumeMesh& mesh,
     const Index p = ids[static_cast<std::size_t>(k)];
     for (Index q = t.bond_offset[static_cast<std::size_t>(p)];
          !flagged && q < t.bond_offset[static_cast<std::size_t>(p + 1)]; ++q) {
-      const Index b = t.bond_list[static_cast<std::size_t>(q)];
-      const Index other =
-          t.packing.pairs(b, 0) == p ? t.packing.pairs(b, 1) : t.packing.pairs(b, 0);
+      const Index other = t.other_end(t.bond_list[static_cast<std::size_t>(q)], p);
       const Index oe = t.element[static_cast<std::size_t>(other)];
       flagged = !in_part.count(oe) && (!coupled_across || coupled_across(oe));
     }

@@ -35,6 +35,10 @@ struct PackingTemplate {
   std::vector<Index> bond_list;       // bond ids into packing.pairs
 
   Index size() const { return packing.num_particles(); }
+  // The DE bond b (one of p's) joins p to.
+  Index other_end(Index b, Index p) const {
+    return packing.pairs(b, 0) == p ? packing.pairs(b, 1) : packing.pairs(b, 0);
+  }
 };
 
 // Packs the boundary shell of all elements with `cook` and files every DE under its

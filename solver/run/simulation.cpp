@@ -870,10 +870,8 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
         const Index tp = template_ids[static_cast<std::size_t>(p)];
         for (Index q = template_->bond_offset[static_cast<std::size_t>(tp)];
              q < template_->bond_offset[static_cast<std::size_t>(tp + 1)]; ++q) {
-          const Index b = template_->bond_list[static_cast<std::size_t>(q)];
-          const Index other = template_->packing.pairs(b, 0) == tp ? template_->packing.pairs(b, 1)
-                                                                   : template_->packing.pairs(b, 0);
-          const auto it = old_of.find(other);
+          const auto it = old_of.find(
+              template_->other_end(template_->bond_list[static_cast<std::size_t>(q)], tp));
           if (it != old_of.end()) bonds.push_back({it->second, n_keep + p});
         }
       }
