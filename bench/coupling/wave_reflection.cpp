@@ -52,6 +52,7 @@
 #include "solver/coupling/coupled_step.hpp"
 #include "solver/fem/central_difference.hpp"
 #include "solver/fem/deactivation.hpp"
+#include "solver/remesh/field_transfer.hpp"
 #include "solver/remesh/packing_template.hpp"
 #include "solver/remesh/region_packing.hpp"
 
@@ -100,6 +101,8 @@ struct Options {
   bool roller = true;
   bool from_template =
       true; // the DE part cut from one packing of the whole bar (the solver's default)
+  // The lever-arm runs' rows at the DE centres, FE field extrapolated (de.coupling_point).
+  double row_fraction = 0.5; // 0 face, 1 centre, 0.5 midpoint (the solver's default)
   double radius = 5e-4;
   std::vector<std::uint64_t> seeds{1, 2, 3, 4};
   double safety = 0.5;
@@ -112,22 +115,26 @@ struct Options {
 };
 
 void usage(std::FILE* f) {
-  std::fprintf(f, "bench_wave_reflection: reflection of a tone burst at the FE-DE interface\n"
-                  "  --quick            4 d section, 3 cycles, seeds 1,2 (< 30 s)\n"
-                  "  --out FILE         also write the set-up and tables as Markdown\n"
-                  "  --ratios A,B,...   wavelength / mean particle diameter (default 20,10,6)\n"
-                  "  --cycles N         cycles of the Hann-windowed burst (default 5)\n"
-                  "  --section N        section edge in particle diameters 2r (default 6)\n"
-                  "  --fe-size K        FE element edge in particle diameters (default 1)\n"
-                  "  --sides roller|free  side faces held laterally (plane P wave) or free (bar)\n"
-                  "  --packing template|per_region  DE part cut from one packing of the bar\n"
-                  "                     (default, as the solver's remesh.packing) or packed alone\n"
-                  "  --radius R         mean DE radius in m (default 5e-4)\n"
-                  "  --seeds A,B,...    packing seeds of the ensemble (default 1,2,3,4)\n"
-                  "  --safety F         time step / min(dt_FE, dt_DE) (default 0.5)\n"
-                  "  --threads N        OpenMP threads (default 1)\n"
-                  "  --cache FILE       calibration cache (default data/calibrations.h5)\n"
-                  "  --dump PREFIX      write the station signals to PREFIX<ratio>.csv\n");
+  std::fprintf(f,
+               "bench_wave_reflection: reflection of a tone burst at the FE-DE interface\n"
+               "  --quick            4 d section, 3 cycles, seeds 1,2 (< 30 s)\n"
+               "  --out FILE         also write the set-up and tables as Markdown\n"
+               "  --ratios A,B,...   wavelength / mean particle diameter (default 20,10,6)\n"
+               "  --cycles N         cycles of the Hann-windowed burst (default 5)\n"
+               "  --section N        section edge in particle diameters 2r (default 6)\n"
+               "  --fe-size K        FE element edge in particle diameters (default 1)\n"
+               "  --sides roller|free  side faces held laterally (plane P wave) or free (bar)\n"
+               "  --packing template|per_region  DE part cut from one packing of the bar\n"
+               "                     (default, as the solver's remesh.packing) or packed alone\n"
+               "  --coupling-point midpoint|face|centre  rows of the lever-arm runs half way\n"
+               "                     from the face point to the DE centre (default), at the\n"
+               "                     face point or at the centre (the solver's de.coupling_point)\n"
+               "  --radius R         mean DE radius in m (default 5e-4)\n"
+               "  --seeds A,B,...    packing seeds of the ensemble (default 1,2,3,4)\n"
+               "  --safety F         time step / min(dt_FE, dt_DE) (default 0.5)\n"
+               "  --threads N        OpenMP threads (default 1)\n"
+               "  --cache FILE       calibration cache (default data/calibrations.h5)\n"
+               "  --dump PREFIX      write the station signals to PREFIX<ratio>.csv\n");
 }
 
 std::vector<double> number_list(const std::string& key, const std::string& value, double lo,
@@ -159,8 +166,9 @@ Options parse(int argc, char** argv) {
       continue;
     }
     static const char* const with_value[] = {
-        "--out",   "--ratios", "--cycles",  "--section", "--fe-size", "--sides",  "--radius",
-        "--seeds", "--safety", "--threads", "--cache",   "--dump",    "--packing"};
+        "--out",   "--ratios", "--cycles",  "--section",       "--fe-size",
+        "--sides", "--radius", "--seeds",   "--safety",        "--threads",
+        "--cache", "--dump",   "--packing", "--coupling-point"};
     if (std::find(std::begin(with_value), std::end(with_value), key) == std::end(with_value))
       throw_input("unknown option ", key, " (see --help)");
     if (a + 1 >= argc) throw_input("option ", key, " needs a value (see --help)");
@@ -186,6 +194,10 @@ Options parse(int argc, char** argv) {
       if (value != "template" && value != "per_region")
         throw_input("option --packing = '", value, "': allowed template, per_region");
       o.from_template = value == "template";
+    } else if (key == "--coupling-point") {
+      if (value != "face" && value != "centre" && value != "midpoint")
+        throw_input("option --coupling-point = '", value, "': allowed face, centre, midpoint");
+      o.row_fraction = value == "centre" ? 1.0 : value == "midpoint" ? 0.5 : 0.0;
     } else if (key == "--radius") {
       o.radius = number(1e-6, 1.0);
     } else if (key == "--seeds") {
@@ -441,7 +453,10 @@ RunResult run_coupled(const SetUp& su, const Realisation& pack, const TimeFuncti
     guard.force = Vec3(0.0, 0.0, 1e-20);
     de.add_load(std::move(guard));
   }
-  LagrangeCoupling coupling(pack.iface, fe, fs, de, lever_arm);
+  CouplingInterface iface = pack.iface;
+  if (lever_arm && su.opt.row_fraction > 0.0)
+    extrapolate_to_centres(su.mesh, iface, pack.region.packing.position, su.opt.row_fraction);
+  LagrangeCoupling coupling(std::move(iface), fe, fs, de, lever_arm);
   CouplingWork work;
   start_coupled(fe, fs, de, coupling, su.dt, work);
   RunResult r;
@@ -784,6 +799,12 @@ std::string report(const SetUp& su, const std::vector<Row>& rows, double total_s
               "solver's default): its spheres reach across the interface plane\n"
             : "- DE part packed alone in its elements (--packing per_region): a wall at the "
               "interface plane\n");
+  std::snprintf(buf, sizeof buf,
+                "- lever-arm runs: rows at X* + %.1f (X_DE - X*), the FE field extrapolated "
+                "there from the face point X* (--coupling-point: 0 face, 0.5 midpoint, 1 "
+                "centre)\n",
+                su.opt.row_fraction);
+  s << buf;
   std::snprintf(buf, sizeof buf,
                 "- DE spacing h₂ = (V/N)^⅓ = %.3f mm (used in the oracle; mean bond length "
                 "%.3f mm); beams E_μ = %.3e Pa, r_μ = %.4f (cache entry 200 GPa / 0.3); contact "

@@ -115,9 +115,12 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
     cp.local_face = f.where.local_face;
     cp.fe_element = f.where.outside_element;
     cp.num_nodes = npf;
-    cp.nodes = f.nodes;
-    cp.shape = best_projection.shape;
+    for (int a = 0; a < npf; ++a) {
+      cp.nodes[static_cast<std::size_t>(a)] = f.nodes[static_cast<std::size_t>(a)];
+      cp.shape[static_cast<std::size_t>(a)] = best_projection.shape[static_cast<std::size_t>(a)];
+    }
     cp.point = best_projection.point;
+    cp.face_point = best_projection.point;
     cp.distance = best_projection.distance;
     out.points.push_back(cp);
   }

@@ -20,14 +20,20 @@ namespace fdem {
 
 struct CouplingPoint {
   Index particle = -1;
-  Index de_element = -1;                      // replaced element whose face the DE faces
-  int local_face = -1;                        // of de_element (h8_faces / t4_faces)
-  Index fe_element = -1;                      // active element across that face
-  int num_nodes = 4;                          // 4 (Q4) or 3 (T3)
-  std::array<Index, 4> nodes{-1, -1, -1, -1}; // face nodes, element_face order
-  std::array<double, 4> shape{0.0, 0.0, 0.0, 0.0};
-  Point3 point = Point3::Zero(); // projection X* in the reference configuration
-  double distance = 0.0;         // |X_DE − X*| in the reference configuration
+  Index de_element = -1; // replaced element whose face the DE faces
+  int local_face = -1;   // of de_element (h8_faces / t4_faces)
+  Index fe_element = -1; // active element across that face
+  // The row's FE nodes and coefficients: the face's 4 (Q4) or 3 (T3) nodes in element_face
+  // order with the shape values at X*, or, once extrapolated to the DE centre
+  // (extrapolate_to_centres, field_transfer.hpp), fe_element's 8 (H8) or 4 (T4) nodes.
+  int num_nodes = 4;
+  std::array<Index, 8> nodes{-1, -1, -1, -1, -1, -1, -1, -1};
+  std::array<double, 8> shape{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  // Where the row reads the FE velocity, in the reference configuration: the projection X*
+  // on the face, or the DE centre once extrapolated.
+  Point3 point = Point3::Zero();
+  Point3 face_point = Point3::Zero(); // the projection X*, in both cases
+  double distance = 0.0;              // |X_DE − X*| in the reference configuration
 };
 
 struct CouplingInterface {

@@ -33,6 +33,7 @@
 // T4: (λ₁, λ₂, λ₃), the barycentric coordinates of nodes 1–3; N₀ = 1 − λ₁ − λ₂ − λ₃.
 #include "shared/geometry/types.hpp"
 #include "shared/mesh/volume_mesh.hpp"
+#include "solver/coupling/coupling_interface.hpp"
 #include "solver/fem/fem_model.hpp"
 
 #include <array>
@@ -115,5 +116,18 @@ struct TransferredFields {
 // range, or points with no candidate element.
 TransferredFields transfer_from_fe(const FemModel& model, const FemState& state,
                                    std::span<const Index> elements, const MatX3d& points);
+
+// Moves every row of `iface` from its face point X* towards its DE centre X_p (reference
+// positions `de_reference`), to X° = X* + fraction (X_p − X*): the row then reads the FE
+// velocity of fe_element extrapolated to first order from X*,
+//   v(X°) ≈ Σ_a (N_a(ξ*) + ∇N_a(ξ*)·(X° − X*)) v_a   over all of fe_element's nodes,
+// and the lever arm that LagrangeCoupling takes from the point is X° − X_p. Exact for any
+// linear field (rigid motions and uniform strains, H8 and T4). fraction 1 (the centre): the
+// DE follows the FE strain over the whole slab between face and centre; 0.5 (the solver's
+// default): the row is first-order exact in that slab's compliance (docs/coupling.md).
+// InputError if fraction is outside [0, 1], a row's fe_element is out of range or its
+// particle has no reference position.
+void extrapolate_to_centres(const VolumeMesh& mesh, CouplingInterface& iface,
+                            const MatX3d& de_reference, double fraction = 1.0);
 
 } // namespace fdem

@@ -93,6 +93,12 @@ void DeSection::declare(Section<DeSection>& s) {
   s.boolean("lever_arm", &DeSection::lever_arm, true,
             "couple the DE's point on the FE face (v + omega x d) instead of its centre "
             "(eq. 24 exactly: false)");
+  s.choice("coupling_point", &DeSection::coupling_point, "midpoint", {"midpoint", "face", "centre"},
+           "where a coupled DE's row reads the FE velocity: midpoint (half way from its face "
+           "point X* to its centre, the FE element's field extrapolated there from X*, with the "
+           "lever arm over the other half: first-order exact in the compliance of the slab "
+           "between face and centre), face (at X*, eq. 24 with lever_arm: the slab is rigid) "
+           "or centre (the slab follows the FE field and pries the element across)");
   s.choice("bond_rule", &DeSection::bond_rule, "calibrated", {"calibrated", "coordination"},
            "bond gap factor of the parts an extend event packs: calibrated (the calibration "
            "entry's, the rule its E_mu and r_mu were fitted with) or coordination (the largest "

@@ -74,7 +74,8 @@ struct DeSection {
   double failure_threshold = -1; // < 0: the calibrated failure strain (axial_strain)
   bool contact = true;
   bool lever_arm = true;
-  std::string bond_rule = "calibrated"; // calibrated | coordination
+  std::string coupling_point = "midpoint"; // midpoint | face | centre
+  std::string bond_rule = "calibrated";    // calibrated | coordination
   static void declare(Section<DeSection>& s);
 };
 

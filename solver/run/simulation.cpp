@@ -608,6 +608,11 @@ void Simulation::install_coupling(const DeArrays& a, bool strict_interface) {
     CouplingInterface iface =
         find_coupling_interface(fe_.mesh, adjacency_, de_elements, fs_.element_active, a.reference,
                                 a.radius, de_->on_boundary(), strict_interface);
+    // The row's point between the face point (0) and the DE centre (1): see
+    // docs/coupling.md, "Where a row reads the FE field".
+    if (c_.de.coupling_point != "face")
+      extrapolate_to_centres(fe_.mesh, iface, a.reference,
+                             c_.de.coupling_point == "centre" ? 1.0 : 0.5);
     log::info("coupling: ", iface.points.size(), " DEs on ", iface.coupling_faces, " FE faces (",
               iface.coupling_faces_without_point, " faces without a DE)");
     coupling_ = LagrangeCoupling(std::move(iface), fe_, fs_, *de_, c_.de.lever_arm);

@@ -10,6 +10,7 @@
 #include "solver/fem/central_difference.hpp"
 #include "solver/fem/deactivation.hpp"
 #include "solver/fem/gauss_fields.hpp"
+#include "solver/remesh/field_transfer.hpp"
 #include "solver/remesh/region_packing.hpp"
 
 #include <Eigen/Dense>
@@ -37,8 +38,9 @@ struct CoupledBar {
   CouplingWork work;
 
   // FE 4×4×12 H8 over the whole bar; the elements below z = kMid become DE.
+  // `at_centre`: rows at the DE centres (de.coupling_point: centre).
   explicit CoupledBar(std::vector<BoundaryCondition> fe_bcs = {}, bool lever_arm = true,
-                      double radius = 0.6e-3) {
+                      double radius = 0.6e-3, bool at_centre = false) {
     VolumeMesh mesh = make_box(Vec3(0, 0, 0), Vec3(kSide, kSide, kLength), {4, 4, 12});
     fe = make_fem_model(std::move(mesh), ElasticMaterial{kE, kNu, kRho}, std::move(fe_bcs));
     fs = make_state(fe);
@@ -60,6 +62,7 @@ struct CoupledBar {
     CouplingInterface iface = find_coupling_interface(
         fe.mesh, adjacency, region.elements, fs.element_active, region.packing.position,
         region.packing.radius, region.packing.on_boundary);
+    if (at_centre) extrapolate_to_centres(fe.mesh, iface, region.packing.position);
     coupling = LagrangeCoupling(std::move(iface), fe, fs, *de, lever_arm);
   }
   double dt = 0.0;
@@ -140,8 +143,8 @@ namespace {
 
 // Largest deviation from the rigid velocity field ω × (x − c) after 100 steps, over FE
 // nodes and DEs, relative to |ω| times the bar's length.
-double rigid_rotation_error(bool lever_arm) {
-  CoupledBar bar({}, lever_arm);
+double rigid_rotation_error(bool lever_arm, bool at_centre = false) {
+  CoupledBar bar({}, lever_arm, 0.6e-3, at_centre);
   const Vec3 omega(20.0, -10.0, 30.0); // rad/s: ~1e-4 rad over the run
   const Point3 centre(0.005, 0.005, 0.015);
   for (Index i = 0; i < bar.fe.num_nodes(); ++i)
@@ -174,10 +177,71 @@ double rigid_rotation_error(bool lever_arm) {
 TEST(CoupledStep, SmallRigidRotationPassesUnchanged) {
   const double with_arm = rigid_rotation_error(true);
   const double without = rigid_rotation_error(false);
-  std::printf("rigid rotation error / (|omega| L): lever arm %.3g, eq. 24 alone %.3g\n", with_arm,
-              without);
+  const double centre = rigid_rotation_error(true, true);
+  std::printf("rigid rotation error / (|omega| L): lever arm %.3g, eq. 24 alone %.3g, rows at "
+              "the DE centres %.3g\n",
+              with_arm, without, centre);
   EXPECT_LT(with_arm, 5e-4);
+  EXPECT_LT(centre, 5e-4);
   EXPECT_GT(without, 10 * with_arm);
+}
+
+// A uniform strain rate with a spin, v = b + G X on both sides: the rows at the DE centres
+// meet it exactly, so a coupled DE is not held against the strain over its lever arm; rows at
+// the face points ask the DE's point X* to move like the FE there, which the rigid DE can
+// only do for the spin, so they are off by about |sym G| r.
+TEST(CoupledStep, UniformStrainRateMeetsTheRowsAtTheDeCentres) {
+  const Vec3 b(0.2, -0.1, 0.3);
+  Mat3 g;
+  g << 40.0, -10.0, 20.0, 5.0, -30.0, 25.0, -15.0, 10.0, 60.0; // 1/s
+  const Vec3 spin = axial_vector(g);
+  auto mismatch = [&](bool at_centre) {
+    CoupledBar bar({}, true, 0.6e-3, at_centre);
+    for (Index i = 0; i < bar.fe.num_nodes(); ++i)
+      bar.fs.v.row(i) = (b + g * bar.fe.mesh.nodes.row(i).transpose()).transpose();
+    bar.de->set_velocity_field(select_all(bar.de->num_particles()),
+                               [&](const Vec3& x) { return Vec3(b + g * x); });
+    bar.de->set_angular_velocity(select_all(bar.de->num_particles()), spin);
+    return bar.coupling.max_velocity_mismatch(bar.fs, *bar.de, false);
+  };
+  const double centre = mismatch(true), face = mismatch(false);
+  const Mat3 sym = 0.5 * (g + g.transpose());
+  std::printf("uniform strain rate: |C v| %.2e m/s at the DE centres, %.2e at the face points "
+              "(|sym G| r = %.2e)\n",
+              centre, face, sym.norm() * 0.6e-3);
+  EXPECT_LT(centre, 1e-14);
+  EXPECT_GT(face, 0.2 * sym.norm() * 0.6e-3);
+}
+
+// Rows at the DE centres couple through all eight nodes of the FE element across: the
+// constraint still holds every step and momentum and energy are kept.
+TEST(CoupledStep, RowsAtTheDeCentresKeepTheConstraintMomentumAndEnergy) {
+  CoupledBar bar({}, true, 0.6e-3, true);
+  ASSERT_EQ(bar.coupling.interface().points.front().num_nodes, 8);
+  auto field = [](const Vec3& x) {
+    return Vec3(0.1 * std::sin(600 * x.y()), 0.05 * std::cos(500 * x.x()),
+                0.2 * std::sin(400 * x.x()) * std::cos(300 * x.y()));
+  };
+  for (Index i = 0; i < bar.fe.num_nodes(); ++i)
+    if (bar.fs.node_active[i]) bar.fs.v.row(i) = field(bar.fe.mesh.nodes.row(i)).transpose();
+  bar.de->set_velocity_field(select_all(bar.de->num_particles()), field);
+  initialize_state(bar.fe, bar.fs);
+  bar.start();
+  const Vec3 p0 = bar.momentum_total();
+  double mismatch = 0, across = 0;
+  for (int s = 0; s < 600; ++s) {
+    bar.step();
+    mismatch = std::max(mismatch, bar.coupling.max_velocity_mismatch(bar.fs, *bar.de, false));
+    across = std::max(across, std::abs(bar.work.fe));
+  }
+  EXPECT_LT(mismatch, 1e-11);
+  EXPECT_LT((bar.momentum_total() - p0).norm(), 1e-12 * (1.0 + p0.norm()));
+  ASSERT_GT(across, 0.0);
+  EXPECT_LT(std::abs(bar.work.total(*bar.de)), 1e-6 * across);
+  const double energy = bar.fs.energy.kinetic + bar.fs.energy.strain +
+                        bar.de->energies().kinetic() + bar.de->energies().elastic();
+  const double residual = bar.fs.energy.balance_residual() + bar.de->energy_balance_residual();
+  EXPECT_LT(std::abs(residual), 5e-3 * energy);
 }
 
 TEST(CoupledStep, ConstraintMomentumAndCouplingWork) {

@@ -7,6 +7,8 @@
 #include "shared/io/calibration_cache.hpp"
 #include "shared/mesh/boundary_shell.hpp"
 #include "shared/mesh/generators.hpp"
+#include "shared/util/error.hpp"
+#include "solver/coupling/face_projection.hpp"
 #include "solver/dem/dem_model.hpp"
 #include "solver/remesh/field_transfer.hpp"
 #include "solver/remesh/region_packing.hpp"
@@ -228,6 +230,77 @@ TEST_P(ElementTypes, RigidRotationGivesItsRotationVector) {
   std::printf("%s: |theta - theta0| = %.2e for phi = %.0e (phi^3/6 = %.2e)\n",
               to_string(GetParam()), worst, phi, phi * phi * phi / 6);
   EXPECT_LT(worst, phi * phi * phi / 6 * 1.01 + 1e-15);
+}
+
+// A coupling row moved to its DE centre reads any linear field there exactly, on every
+// element face of a distorted mesh, for centres up to half a cell behind the face.
+TEST_P(ElementTypes, CouplingRowsExtrapolatedToTheCentresReadLinearFieldsThere) {
+  const FemModel m = distorted_box(GetParam(), 11);
+  const Vec3 b(0.3, -0.1, 0.2);
+  Mat3 g;
+  g << 3.0, -1.0, 2.0, 0.5, -2.0, 4.0, -1.5, 1.0, 1.0;
+  const MatX3d f = linear_field(m, b, g);
+  const int npe = nodes_per_element(m.mesh.type), npf = nodes_per_face(m.mesh.type);
+  const int faces = m.mesh.type == ElementType::H8 ? 6 : 4;
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double cell = (kHi - kLo).minCoeff() / 4;
+  CouplingInterface iface;
+  std::vector<Vec3> centres;
+  for (Index e = 0; e < m.num_elements(); e += 3)
+    for (int lf = 0; lf < faces; ++lf) {
+      const std::array<Index, 4> fn = element_face(m.mesh, e, lf);
+      CouplingPoint cp;
+      cp.particle = static_cast<Index>(centres.size());
+      cp.fe_element = e;
+      cp.num_nodes = npf;
+      Point3 x = Point3::Zero();
+      if (npf == 4) {
+        const auto n = q4_shape(2 * u(rng) - 1, 2 * u(rng) - 1);
+        for (int a = 0; a < 4; ++a) x += n[a] * m.mesh.nodes.row(fn[a]).transpose();
+      } else {
+        double l1 = u(rng), l2 = u(rng);
+        if (l1 + l2 > 1) l1 = 1 - l1, l2 = 1 - l2;
+        const std::array<double, 3> n{1 - l1 - l2, l1, l2};
+        for (int a = 0; a < 3; ++a) x += n[a] * m.mesh.nodes.row(fn[a]).transpose();
+      }
+      cp.face_point = cp.point = x;
+      // Behind the face: away from the element's centroid, up to half a cell.
+      const Vec3 out = (x - element_centroid(m.mesh, e)).normalized();
+      Vec3 d = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * cell;
+      if (d.dot(out) < 0) d -= 2 * d.dot(out) * out;
+      centres.push_back(x + d);
+      iface.points.push_back(cp);
+    }
+  MatX3d ref(static_cast<Index>(centres.size()), 3);
+  for (std::size_t k = 0; k < centres.size(); ++k)
+    ref.row(static_cast<Index>(k)) = centres[k].transpose();
+  extrapolate_to_centres(m.mesh, iface, ref);
+  double worst = 0.0, face_worst = 0.0;
+  for (const CouplingPoint& cp : iface.points) {
+    ASSERT_EQ(cp.num_nodes, npe);
+    const Vec3 x = ref.row(cp.particle).transpose();
+    EXPECT_EQ((cp.point - x).norm(), 0.0);
+    double sum = 0.0;
+    Vec3 read = Vec3::Zero();
+    for (int a = 0; a < npe; ++a) {
+      EXPECT_EQ(cp.nodes[a], m.mesh.elements(cp.fe_element, a));
+      sum += cp.shape[a];
+      read += cp.shape[a] * f.row(cp.nodes[a]).transpose();
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-12);
+    worst = std::max(worst, (read - (b + g * x)).norm());
+    face_worst = std::max(face_worst, (b + g * cp.face_point - (b + g * x)).norm());
+  }
+  std::printf("%s: %zu rows, |v(X_p) - row| %.1e (the face point's value is off by up to %.2f)\n",
+              to_string(GetParam()), iface.points.size(), worst, face_worst);
+  EXPECT_LT(worst, 1e-12 * f.cwiseAbs().maxCoeff());
+  EXPECT_GT(face_worst, 0.1);
+
+  CouplingInterface bad;
+  bad.points.push_back(CouplingPoint{});
+  bad.points.back().fe_element = m.num_elements();
+  EXPECT_THROW(extrapolate_to_centres(m.mesh, bad, ref), InputError);
 }
 
 // ---------------------------------------------------------------------------------------

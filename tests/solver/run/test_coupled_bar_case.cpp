@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 using namespace fdem;
 namespace fs = std::filesystem;
@@ -24,12 +25,14 @@ struct CaseRun {
   Eigen::VectorXd time;
   MatX3d reaction;
   Eigen::MatrixXd gap, probe_fe, probe_de, work;
+  std::vector<double> layer_strain; // FE layers from the lowest node plane up
 };
 
-CaseRun run(const std::string& name) {
+CaseRun run(const std::string& name, const std::string& coupling_point = "") {
   RunOptions o;
   o.case_file = kCases / "small" / (name + ".yaml");
-  o.output = kTmp / name;
+  o.output = kTmp / (coupling_point.empty() ? name : name + "_" + coupling_point);
+  if (!coupling_point.empty()) o.overrides.push_back("de.coupling_point=" + coupling_point);
   CaseRun r;
   r.summary = run_case(o);
   const auto f = h5::File::open_read(o.output / "results.h5");
@@ -42,6 +45,25 @@ CaseRun run(const std::string& name) {
         f.read_matrix<double>("/history/series/interface_centre_fe", h5::Dim("T"), h5::Dim(3));
     r.probe_de =
         f.read_matrix<double>("/history/series/interface_centre_de", h5::Dim("T"), h5::Dim(3));
+  }
+  // Axial strain of the first FE element layers past the interface, at the middle frame:
+  // mean u_z of each node plane of the FE part, differenced.
+  const std::vector<std::string> frames = f.children("/frames");
+  const std::string mid = std::to_string(frames.size() / 2);
+  if (f.exists("/frames/" + mid + "/fe/nodes")) {
+    const MatX3d x = f.read_matrix<double, 3>("/frames/" + mid + "/fe/nodes", h5::Dim("N"), 3);
+    const MatX3d u =
+        f.read_matrix<double, 3>("/frames/" + mid + "/fe/displacement", h5::Dim("N"), 3);
+    std::map<long, std::pair<double, int>> plane; // z in µm → (Σ u_z, count)
+    for (Index i = 0; i < x.rows(); ++i) {
+      auto& p = plane[std::lround(x(i, 2) * 1e6)];
+      p.first += u(i, 2);
+      ++p.second;
+    }
+    std::vector<std::pair<double, double>> zu;
+    for (const auto& [z, p] : plane) zu.emplace_back(z * 1e-6, p.first / p.second);
+    for (std::size_t k = 0; k + 1 < zu.size() && k < 3; ++k)
+      r.layer_strain.push_back((zu[k + 1].second - zu[k].second) / (zu[k + 1].first - zu[k].first));
   }
   return r;
 }
@@ -134,4 +156,28 @@ TEST(SolverProgram, ExitCodes) {
   EXPECT_EQ(status("frobnicate"), 2);
   EXPECT_EQ(status("--help"), 0);
   EXPECT_EQ(status("check " + (kCases / "small" / "01_coupled_bar.yaml").string()), 0);
+}
+
+// Where a coupled DE's row reads the FE field (de.coupling_point). The slab between the FE
+// face and the DE centres has no material of its own: at the face point it is rigid, and
+// the first FE layer past the interface is stretched less than the next; at the centre the
+// element's field is extrapolated over the whole slab, the DE forces pry the element, and
+// that layer is stretched more. Half way, the row is first-order exact in the compliance
+// (docs/coupling.md): the strain runs on smoothly from the second layer to the first.
+TEST(CoupledBarCase, MidpointRowsLeaveTheFeStrainSmoothAtTheInterface) {
+  std::map<std::string, double> jump;
+  for (const std::string point : {"face", "midpoint", "centre"}) {
+    const CaseRun r = run("01_coupled_bar", point);
+    ASSERT_EQ(r.layer_strain.size(), 3u);
+    // First layer over the second, against the trend of the second over the third.
+    jump[point] = (r.layer_strain[0] / r.layer_strain[1]) / (r.layer_strain[1] / r.layer_strain[2]);
+    std::printf("%s rows: FE layer strains %.3g %.3g %.3g, first layer off the trend by %+.1f %%; "
+                "peak reaction %.1f N\n",
+                point.c_str(), r.layer_strain[0], r.layer_strain[1], r.layer_strain[2],
+                100 * (jump[point] - 1), peak(r));
+    EXPECT_LT(r.summary.energy_balance_error, 5e-3);
+  }
+  EXPECT_LT(jump["face"], 0.95);
+  EXPECT_GT(jump["centre"], 1.05);
+  EXPECT_LT(std::abs(jump["midpoint"] - 1), 0.02);
 }

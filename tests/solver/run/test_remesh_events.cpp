@@ -428,7 +428,7 @@ TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {
     if (t[k] <= ev.front()) {
       EXPECT_EQ(counts(static_cast<Index>(k), 2), 0.0) << "t = " << t[k];
     }
-  ASSERT_GT(s.n_beams_broken, 50);
+  ASSERT_GT(s.n_beams_broken, 10);
   // Broken-beam midpoints of the last frame. The crack: those within 0.25 m (2.5
   // elements) in x of their median, which must hold nearly all of them, lie centred on
   // the notches at x = 1.5 m and run across the width (y), narrow in x. The few others are
@@ -452,6 +452,18 @@ TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {
     }
   std::nth_element(xs.begin(), xs.begin() + static_cast<std::ptrdiff_t>(xs.size() / 2), xs.end());
   const double median = xs[xs.size() / 2];
+  // The crack cuts the DE region: of the beams that cross the plane x = median, intact ones
+  // would hold the two sides together.
+  Index crossing = 0, crossing_broken = 0;
+  for (Index b = 0; b < pairs.rows(); ++b)
+    if ((x(pairs(b, 0), 0) - median) * (x(pairs(b, 1), 0) - median) < 0) {
+      ++crossing;
+      crossing_broken += broken[static_cast<std::size_t>(b)] ? 1 : 0;
+    }
+  std::printf("beams across x = %.3f m: %ld, broken %ld\n", median, long(crossing),
+              long(crossing_broken));
+  ASSERT_GE(crossing, 10);
+  EXPECT_GE(crossing_broken, 0.9 * static_cast<double>(crossing));
   std::vector<Vec3> crack;
   for (const Vec3& m : mid)
     if (std::abs(m.x() - median) < 0.25) crack.push_back(m);
