@@ -213,11 +213,11 @@ TEST(CoupledStep, UniformStrainRateMeetsTheRowsAtTheDeCentres) {
   EXPECT_GT(face, 0.2 * sym.norm() * 0.6e-3);
 }
 
-// Rows at the DE centres couple through all eight nodes of the FE element across: the
-// constraint still holds every step and momentum and energy are kept.
-TEST(CoupledStep, RowsAtTheDeCentresKeepTheConstraintMomentumAndEnergy) {
-  CoupledBar bar({}, true, 0.6e-3, true);
-  ASSERT_EQ(bar.coupling.interface().points.front().num_nodes, 8);
+namespace {
+
+// A vibration that starts compatible across the interface: a field constant along z, the
+// interface normal.
+void start_compatible_vibration(CoupledBar& bar) {
   auto field = [](const Vec3& x) {
     return Vec3(0.1 * std::sin(600 * x.y()), 0.05 * std::cos(500 * x.x()),
                 0.2 * std::sin(400 * x.x()) * std::cos(300 * x.y()));
@@ -227,6 +227,16 @@ TEST(CoupledStep, RowsAtTheDeCentresKeepTheConstraintMomentumAndEnergy) {
   bar.de->set_velocity_field(select_all(bar.de->num_particles()), field);
   initialize_state(bar.fe, bar.fs);
   bar.start();
+}
+
+} // namespace
+
+// Rows at the DE centres couple through all eight nodes of the FE element across: the
+// constraint still holds every step and momentum and energy are kept.
+TEST(CoupledStep, RowsAtTheDeCentresKeepTheConstraintMomentumAndEnergy) {
+  CoupledBar bar({}, true, 0.6e-3, true);
+  ASSERT_EQ(bar.coupling.interface().points.front().num_nodes, 8);
+  start_compatible_vibration(bar);
   const Vec3 p0 = bar.momentum_total();
   double mismatch = 0, across = 0;
   for (int s = 0; s < 600; ++s) {
@@ -265,20 +275,11 @@ TEST(CoupledStep, ConstraintMomentumAndCouplingWork) {
   EXPECT_LT((bar.momentum_total() - p0).norm(), 1e-12 * (1.0 + p0.norm()));
 }
 
-// A vibration that starts compatible across the interface (a field constant along z,
-// the interface normal): the coupling forces of the two sides cancel in work, and the
-// energy of the whole system is conserved.
+// A vibration that starts compatible across the interface: the coupling forces of the two
+// sides cancel in work, and the energy of the whole system is conserved.
 TEST(CoupledStep, CouplingDoesNoNetWorkAndEnergyBalances) {
   CoupledBar bar;
-  auto field = [](const Vec3& x) {
-    return Vec3(0.1 * std::sin(600 * x.y()), 0.05 * std::cos(500 * x.x()),
-                0.2 * std::sin(400 * x.x()) * std::cos(300 * x.y()));
-  };
-  for (Index i = 0; i < bar.fe.num_nodes(); ++i)
-    if (bar.fs.node_active[i]) bar.fs.v.row(i) = field(bar.fe.mesh.nodes.row(i)).transpose();
-  bar.de->set_velocity_field(select_all(bar.de->num_particles()), field);
-  initialize_state(bar.fe, bar.fs);
-  bar.start();
+  start_compatible_vibration(bar);
   double across = 0;
   for (int s = 0; s < 600; ++s) {
     bar.step();

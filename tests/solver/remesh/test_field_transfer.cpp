@@ -275,6 +275,19 @@ TEST_P(ElementTypes, CouplingRowsExtrapolatedToTheCentresReadLinearFieldsThere) 
   MatX3d ref(static_cast<Index>(centres.size()), 3);
   for (std::size_t k = 0; k < centres.size(); ++k)
     ref.row(static_cast<Index>(k)) = centres[k].transpose();
+  // Half way (the solver's default): the row reads the field at X* + ½ (X_p − X*).
+  CouplingInterface half = iface;
+  extrapolate_to_centres(m.mesh, half, ref, 0.5);
+  double half_worst = 0.0;
+  for (const CouplingPoint& cp : half.points) {
+    const Vec3 at = 0.5 * (cp.face_point + ref.row(cp.particle).transpose());
+    EXPECT_LT((cp.point - at).norm(), 1e-15);
+    Vec3 read = Vec3::Zero();
+    for (int a = 0; a < npe; ++a) read += cp.shape[a] * f.row(cp.nodes[a]).transpose();
+    half_worst = std::max(half_worst, (read - (b + g * at)).norm());
+  }
+  EXPECT_LT(half_worst, 1e-12 * f.cwiseAbs().maxCoeff());
+  EXPECT_THROW(extrapolate_to_centres(m.mesh, half, ref, 1.5), InputError);
   extrapolate_to_centres(m.mesh, iface, ref);
   double worst = 0.0, face_worst = 0.0;
   for (const CouplingPoint& cp : iface.points) {
