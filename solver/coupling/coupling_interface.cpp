@@ -37,7 +37,7 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
                                           const MatX3d& de_reference,
                                           const Eigen::VectorXd& de_radius,
                                           std::span<const std::uint8_t> on_boundary,
-                                          bool check_unmatched) {
+                                          bool check_unmatched, std::span<const Index> de_element) {
   const Index n = de_reference.rows();
   if (de_radius.size() != n || static_cast<Index>(on_boundary.size()) != n)
     throw_input("coupling interface: ", n, " DE centres but ", de_radius.size(), " radii and ",
@@ -45,6 +45,13 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
   if (static_cast<Index>(element_active.size()) != mesh.num_elements())
     throw_input("coupling interface: ", element_active.size(), " activity flags for ",
                 mesh.num_elements(), " elements");
+  if (!de_element.empty() && static_cast<Index>(de_element.size()) != n)
+    throw_input("coupling interface: ", n, " DE centres but ", de_element.size(),
+                " holding elements");
+  for (const Index e : de_element)
+    if (e >= mesh.num_elements())
+      throw_input("coupling interface: a DE is held by element ", e, " (allowed -1 to ",
+                  mesh.num_elements() - 1, ")");
   const std::vector<SubsetFace> faces = subset_boundary_faces(mesh, adjacency, de_elements);
   const int npf = nodes_per_face(mesh.type);
 
@@ -93,8 +100,17 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
     // result does not depend on the R-tree's internal order.
     std::sort(hits.begin(), hits.end(),
               [](const Item& a, const Item& b) { return a.second < b.second; });
+    const Index holder = de_element.empty() ? -1 : de_element[static_cast<std::size_t>(p)];
+    auto touches_holder = [&](const Face& f) {
+      if (holder < 0) return true;
+      for (int a = 0; a < npf; ++a)
+        for (int b = 0; b < nodes_per_element(mesh.type); ++b)
+          if (mesh.elements(holder, b) == f.nodes[static_cast<std::size_t>(a)]) return true;
+      return false;
+    };
     for (const Item& h : hits) {
       const Face& f = region[h.second];
+      if (!touches_holder(f)) continue;
       const FaceProjection pr = project(mesh, f.nodes, npf, x);
       if (pr.distance < best) {
         best = pr.distance;

@@ -53,12 +53,18 @@ struct CouplingInterface {
 // couples to them, or more than 10 % of the flagged DEs lie on no face of the region
 // (the packing does not fill these elements; with `check_unmatched` false this is allowed:
 // after a coalescence, DEs flagged at an old region's boundary can be inside the merged one).
-CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
-                                          std::span<const Index> de_elements,
-                                          std::span<const std::uint8_t> element_active,
-                                          const MatX3d& de_reference,
-                                          const Eigen::VectorXd& de_radius,
-                                          std::span<const std::uint8_t> on_boundary,
-                                          bool check_unmatched = true);
+//
+// `de_element` (optional, per DE, −1 where unknown): the element that holds the DE's
+// centre. A DE then only couples to a face that touches that element (shares a node with
+// it): a face beyond another element of the region would glue the DE to the FE through
+// that element's DEs, and across whatever crack they hold. On the notched plate a DE of a
+// part substituted beside the cracked notch column, 2 radii from the column's far face,
+// was glued to it across the open crack: moved 2.6 mm by the correction, a 3 % energy jump.
+CouplingInterface
+find_coupling_interface(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+                        std::span<const Index> de_elements,
+                        std::span<const std::uint8_t> element_active, const MatX3d& de_reference,
+                        const Eigen::VectorXd& de_radius, std::span<const std::uint8_t> on_boundary,
+                        bool check_unmatched = true, std::span<const Index> de_element = {});
 
 } // namespace fdem

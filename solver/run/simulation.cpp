@@ -605,9 +605,24 @@ void Simulation::install_coupling(const DeArrays& a, bool strict_interface) {
     std::vector<Index> de_elements;
     for (Index e = 0; e < fe_.num_elements(); ++e)
       if (element_region_[static_cast<std::size_t>(e)] >= 0) de_elements.push_back(e);
+    // The element holding each flagged DE: the template files its DEs by element; others
+    // are located among the DE region's elements.
+    const std::span<const std::uint8_t> flagged = de_->on_boundary();
+    std::vector<Index> holder(flagged.size(), -1);
+    std::unique_ptr<ElementLocator> locator;
+    for (std::size_t p = 0; p < flagged.size(); ++p) {
+      if (!flagged[p]) continue;
+      const Index t = p < a.template_id.size() ? a.template_id[p] : -1;
+      if (t >= 0 && template_) {
+        holder[p] = template_->element[static_cast<std::size_t>(t)];
+        continue;
+      }
+      if (!locator) locator = std::make_unique<ElementLocator>(fe_.mesh, de_elements);
+      holder[p] = locator->locate(a.reference.row(static_cast<Index>(p)).transpose()).element;
+    }
     CouplingInterface iface =
         find_coupling_interface(fe_.mesh, adjacency_, de_elements, fs_.element_active, a.reference,
-                                a.radius, de_->on_boundary(), strict_interface);
+                                a.radius, flagged, strict_interface, holder);
     // The row's point between the face point (0) and the DE centre (1): see
     // docs/coupling.md, "Where a row reads the FE field".
     if (c_.de.coupling_point != "face")

@@ -295,6 +295,45 @@ TEST(CoupledStep, CouplingDoesNoNetWorkAndEnergyBalances) {
   EXPECT_LT(std::abs(residual), 5e-3 * energy);
 }
 
+// Four elements stacked in z, the lower three DE: a DE of the second 1.05 below the
+// coupling face z = 3 is within its 2 r of reach, but that face lies beyond the third
+// element and does not touch its own: told which element holds it, it is not coupled. The
+// DE of the third element couples to the same face either way.
+TEST(CouplingInterface, DeCouplesOnlyToAFaceThatTouchesItsElement) {
+  const VolumeMesh mesh = make_box(Vec3(0, 0, 0), Vec3(4, 4, 4), {1, 1, 4});
+  const FaceAdjacency adjacency = build_face_adjacency(mesh);
+  std::vector<Index> region;
+  for (Index e = 0; e < mesh.num_elements(); ++e)
+    if (element_centroid(mesh, e).z() < 3) region.push_back(e);
+  ASSERT_EQ(region.size(), 3u);
+  std::vector<std::uint8_t> active(static_cast<std::size_t>(mesh.num_elements()), 1);
+  for (const Index e : region) active[static_cast<std::size_t>(e)] = 0;
+  MatX3d x(2, 3);
+  x << 2.0, 2.0, 1.95, 2.0, 2.0, 2.5;
+  const Eigen::VectorXd r = Eigen::VectorXd::Constant(2, 0.6);
+  const std::vector<std::uint8_t> flagged{1, 1};
+  std::vector<Index> holder(2);
+  for (Index p = 0; p < 2; ++p)
+    for (const Index e : region)
+      if (std::abs(element_centroid(mesh, e).z() - x(p, 2)) < 0.5 + 1e-12)
+        holder[static_cast<std::size_t>(p)] = e;
+  ASSERT_NE(holder[0], holder[1]);
+  const CouplingInterface any =
+      find_coupling_interface(mesh, adjacency, region, active, x, r, flagged, false);
+  const CouplingInterface own =
+      find_coupling_interface(mesh, adjacency, region, active, x, r, flagged, false, holder);
+  ASSERT_EQ(any.points.size(), 2u);
+  EXPECT_NEAR(any.points[0].point.z(), 3.0, 1e-12);
+  ASSERT_EQ(own.points.size(), 1u);
+  EXPECT_EQ(own.points[0].particle, 1);
+  EXPECT_NEAR(own.points[0].point.z(), 3.0, 1e-12);
+  EXPECT_EQ(own.unmatched_particles, 1);
+  const std::vector<Index> wrong{0};
+  EXPECT_THROW(
+      find_coupling_interface(mesh, adjacency, region, active, x, r, flagged, false, wrong),
+      InputError);
+}
+
 TEST(CouplingInterface, RegionWithoutCoupledDEIsAnError) {
   // Packing the wrong elements: the DEs fill the upper half while the interface is
   // expected on the lower half's faces.

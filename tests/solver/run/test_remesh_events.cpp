@@ -417,8 +417,10 @@ TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {
   const RunSummary s = run_case(o);
   ASSERT_GE(s.n_events, 2);
   // The energy budget closes through the events (the events' own jumps are reported
-  // apart, in /events/energy_jump).
+  // apart, in /events/energy_jump), and no event changes the total energy by 2 % or more
+  // (issue 8's target).
   EXPECT_LT(s.energy_balance_error, 5e-3);
+  EXPECT_LT(s.worst_energy_jump, 0.02);
   const auto f = h5::File::open_read(o.output / "results.h5");
   const std::vector<double> ev = f.read_vector<double>("/events/time");
   const std::vector<double> t = f.read_vector<double>("/history/time");
@@ -495,6 +497,7 @@ TEST(KalthoffCase, FirstSubstitutionAtTheTipAfterTheWaveArrives) {
   o.output = fs::path(FDEM_TEST_TMP) / "kalthoff_small";
   const RunSummary s = run_case(o);
   ASSERT_GE(s.n_events, 1);
+  EXPECT_LT(s.worst_energy_jump, 0.02);
   const auto f = h5::File::open_read(o.output / "results.h5");
   const std::vector<double> ev = f.read_vector<double>("/events/time");
   // c_d = sqrt((lambda + 2 mu) / rho); the impact edge x = 0 is 50 mm from the tip.
