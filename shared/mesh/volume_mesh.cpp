@@ -88,6 +88,18 @@ Point3 element_centroid(const VolumeMesh& mesh, Index element) {
   return c / n;
 }
 
+bool element_has_node(const VolumeMesh& mesh, Index element, Index node) {
+  for (int a = 0; a < nodes_per_element(mesh.type); ++a)
+    if (mesh.elements(element, a) == node) return true;
+  return false;
+}
+
+bool elements_touch(const VolumeMesh& mesh, Index a, Index b) {
+  for (int k = 0; k < nodes_per_element(mesh.type); ++k)
+    if (element_has_node(mesh, b, mesh.elements(a, k))) return true;
+  return false;
+}
+
 std::array<Index, 4> element_face(const VolumeMesh& mesh, Index element, int face) {
   FDEM_ASSERT(face >= 0 && face < faces_per_element(mesh.type));
   std::array<Index, 4> nodes{-1, -1, -1, -1};

@@ -76,6 +76,10 @@ double mesh_volume(const VolumeMesh& mesh);
 Box3 mesh_bbox(const VolumeMesh& mesh);
 // Mean of the element's node coordinates.
 Point3 element_centroid(const VolumeMesh& mesh, Index element);
+// Whether `node` is one of the element's nodes.
+bool element_has_node(const VolumeMesh& mesh, Index element, Index node);
+// Whether two elements share at least one node (a face, an edge or a corner).
+bool elements_touch(const VolumeMesh& mesh, Index a, Index b);
 
 // Mesh node ids of local face `face` of `element`, in the outward order of
 // h8_faces / t4_faces; for T4 the fourth entry is -1.

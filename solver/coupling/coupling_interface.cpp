@@ -104,8 +104,7 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
     auto touches_holder = [&](const Face& f) {
       if (holder < 0) return true;
       for (int a = 0; a < npf; ++a)
-        for (int b = 0; b < nodes_per_element(mesh.type); ++b)
-          if (mesh.elements(holder, b) == f.nodes[static_cast<std::size_t>(a)]) return true;
+        if (element_has_node(mesh, holder, f.nodes[static_cast<std::size_t>(a)])) return true;
       return false;
     };
     for (const Item& h : hits) {

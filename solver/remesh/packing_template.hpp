@@ -50,9 +50,9 @@ PackingTemplate make_packing_template(const VolumeMesh& mesh, const FaceAdjacenc
 // The part of the template inside `elements` as a packed region: its DEs (template ids in
 // `ids`, ascending), the template bonds between them, on_boundary for the DEs whose centre
 // lies within (1 + ε) r of a boundary face of the part and for those bonded in the template
-// to a DE of an element outside it that `coupled_across` (if given; else any) says stays
-// FE, and the density that gives them the elements' mass. InputError (naming `what`) when
-// the elements hold no template DE.
+// to a DE of an element outside it, touching their own (sharing a node), that
+// `coupled_across` (if given; else any) says stays FE, and the density that gives them the
+// elements' mass. InputError (naming `what`) when the elements hold no template DE.
 PackedRegion cut_from_template(const PackingTemplate& t, const VolumeMesh& mesh,
                                const FaceAdjacency& adjacency, std::span<const Index> elements,
                                double fe_density, const std::string& what, std::vector<Index>& ids,

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <numbers>
 #include <set>
 
@@ -128,7 +129,9 @@ TEST(PackingTemplate, OnBoundaryMarksTheDesAtThePartsFacesAndAcrossTheCut) {
   std::vector<std::uint8_t> bonded_across(static_cast<std::size_t>(b.t.size()), 0);
   for (Index k = 0; k < b.t.packing.num_bonds(); ++k) {
     const Index i = b.t.packing.pairs(k, 0), j = b.t.packing.pairs(k, 1);
-    if (in_part.count(i) != in_part.count(j))
+    if (in_part.count(i) != in_part.count(j) &&
+        elements_touch(b.mesh, b.t.element[static_cast<std::size_t>(i)],
+                       b.t.element[static_cast<std::size_t>(j)]))
       bonded_across[static_cast<std::size_t>(i)] = bonded_across[static_cast<std::size_t>(j)] = 1;
   }
   // The part is the box [0, 6] x [0, 6] x [0, 6] mm: its faces are the planes x = 0, 6 mm, ...
@@ -165,6 +168,54 @@ TEST(PackingTemplate, OnBoundaryMarksTheDesAtThePartsFacesAndAcrossTheCut) {
     flagged2 += near;
   }
   EXPECT_EQ(flagged2, flagged - by_bond);
+}
+
+// Elements thinner than a bond: a DE of the part bonded across the element beside it (one
+// that is DE already) into an FE element beyond is not flagged for that bond. Its element
+// and the FE one do not touch, and the coupling would have to glue it through the DEs in
+// between (and across any crack they hold).
+TEST(PackingTemplate, BondsIntoFeElementsThatDoNotTouchTheDesOwnFlagNothing) {
+  Box b;
+  b.mesh = make_box(Vec3(0, 0, 0), Vec3(0.009, 0.006, 0.006), {36, 2, 2}, ElementType::H8);
+  b.adjacency = build_face_adjacency(b.mesh);
+  CookConfig cook;
+  cook.radii.mean = 0.5e-3;
+  cook.radii.spread = 0.25;
+  cook.seed = 8;
+  b.t = make_packing_template(b.mesh, b.adjacency, cook);
+  // Part: x < 3 mm; the 0.25 mm layer beyond it is DE already, the rest stays FE.
+  const std::vector<Index> part = elements_below_x(b.mesh, 0.003, true);
+  auto stays_fe = [&](Index e) { return element_centroid(b.mesh, e).x() > 0.00325; };
+  std::vector<Index> ids;
+  const PackedRegion l =
+      cut_from_template(b.t, b.mesh, b.adjacency, part, 8000, "part", ids, stays_fe);
+  const std::set<Index> in_part(part.begin(), part.end());
+  Index far_only = 0, flagged = 0;
+  for (Index k = 0; k < l.packing.num_particles(); ++k) {
+    const Index p = ids[static_cast<std::size_t>(k)];
+    const Index e = b.t.element[static_cast<std::size_t>(p)];
+    bool touching = false, far = false;
+    for (Index q = b.t.bond_offset[static_cast<std::size_t>(p)];
+         q < b.t.bond_offset[static_cast<std::size_t>(p + 1)]; ++q) {
+      const Index oe = b.t.element[static_cast<std::size_t>(
+          b.t.other_end(b.t.bond_list[static_cast<std::size_t>(q)], p))];
+      if (in_part.count(oe) || !stays_fe(oe)) continue;
+      (elements_touch(b.mesh, e, oe) ? touching : far) = true;
+    }
+    const Vec3 x = l.packing.position.row(k).transpose();
+    const double depth =
+        std::min({x.x(), 0.003 - x.x(), x.y(), 0.006 - x.y(), x.z(), 0.006 - x.z()});
+    const bool near = depth <= (1.0 + b.t.gap_factor) * l.packing.radius[k];
+    if (far && !touching && !near) {
+      ++far_only;
+      EXPECT_EQ(l.packing.on_boundary[static_cast<std::size_t>(k)], 0) << "DE " << k;
+    }
+    flagged += l.packing.on_boundary[static_cast<std::size_t>(k)];
+  }
+  std::printf("%ld DEs flagged; %ld deeper than (1 + eps) r bonded only into FE elements that "
+              "do not touch their own\n",
+              long(flagged), long(far_only));
+  EXPECT_GT(far_only, 0);
 }
 
 TEST(PackingTemplate, BadPartsAreInputErrors) {
