@@ -195,9 +195,7 @@ Options parse(int argc, char** argv) {
         throw_input("option --packing = '", value, "': allowed template, per_region");
       o.from_template = value == "template";
     } else if (key == "--coupling-point") {
-      if (value != "face" && value != "centre" && value != "midpoint")
-        throw_input("option --coupling-point = '", value, "': allowed face, centre, midpoint");
-      o.row_fraction = value == "centre" ? 1.0 : value == "midpoint" ? 0.5 : 0.0;
+      o.row_fraction = coupling_point_fraction(value);
     } else if (key == "--radius") {
       o.radius = number(1e-6, 1.0);
     } else if (key == "--seeds") {

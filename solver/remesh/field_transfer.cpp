@@ -285,6 +285,13 @@ void extrapolate_to_centres(const VolumeMesh& mesh, CouplingInterface& iface,
   }
 }
 
+double coupling_point_fraction(const std::string& point) {
+  if (point == "face") return 0.0;
+  if (point == "midpoint") return 0.5;
+  if (point == "centre") return 1.0;
+  throw_input("coupling point '", point, "': allowed face, midpoint, centre");
+}
+
 Mat3 field_gradient(const VolumeMesh& mesh, const MatX3d& field, Index element,
                     const std::array<double, 3>& xi) {
   const auto d = shape_derivatives(mesh.type, xi);

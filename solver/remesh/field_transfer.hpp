@@ -39,6 +39,7 @@
 #include <array>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace fdem {
@@ -129,5 +130,7 @@ TransferredFields transfer_from_fe(const FemModel& model, const FemState& state,
 // particle has no reference position.
 void extrapolate_to_centres(const VolumeMesh& mesh, CouplingInterface& iface,
                             const MatX3d& de_reference, double fraction = 1.0);
+// The fraction of de.coupling_point: face 0, midpoint 0.5, centre 1; InputError otherwise.
+double coupling_point_fraction(const std::string& point);
 
 } // namespace fdem

@@ -625,9 +625,8 @@ void Simulation::install_coupling(const DeArrays& a, bool strict_interface) {
                                 a.radius, flagged, strict_interface, holder);
     // The row's point between the face point (0) and the DE centre (1): see
     // docs/coupling.md, "Where a row reads the FE field".
-    if (c_.de.coupling_point != "face")
-      extrapolate_to_centres(fe_.mesh, iface, a.reference,
-                             c_.de.coupling_point == "centre" ? 1.0 : 0.5);
+    if (const double f = coupling_point_fraction(c_.de.coupling_point); f > 0.0)
+      extrapolate_to_centres(fe_.mesh, iface, a.reference, f);
     log::info("coupling: ", iface.points.size(), " DEs on ", iface.coupling_faces, " FE faces (",
               iface.coupling_faces_without_point, " faces without a DE)");
     coupling_ = LagrangeCoupling(std::move(iface), fe_, fs_, *de_, c_.de.lever_arm);

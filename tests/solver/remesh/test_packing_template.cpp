@@ -26,15 +26,16 @@ struct Box {
   PackingTemplate t;
 };
 
-// 12 x 6 x 6 mm in 3 mm H8 cells, spheres of 0.5 mm ± 25 %.
-Box box() {
+// A box of H8 cells packed whole with spheres of 0.5 mm ± 25 %; by default 12 x 6 x 6 mm
+// in 3 mm cells.
+Box box(double length = 0.012, Index cells_x = 4, std::uint64_t seed = 7) {
   Box b;
-  b.mesh = make_box(Vec3(0, 0, 0), Vec3(0.012, 0.006, 0.006), {4, 2, 2}, ElementType::H8);
+  b.mesh = make_box(Vec3(0, 0, 0), Vec3(length, 0.006, 0.006), {cells_x, 2, 2}, ElementType::H8);
   b.adjacency = build_face_adjacency(b.mesh);
   CookConfig cook;
   cook.radii.mean = 0.5e-3;
   cook.radii.spread = 0.25;
-  cook.seed = 7;
+  cook.seed = seed;
   b.t = make_packing_template(b.mesh, b.adjacency, cook);
   return b;
 }
@@ -175,14 +176,7 @@ TEST(PackingTemplate, OnBoundaryMarksTheDesAtThePartsFacesAndAcrossTheCut) {
 // and the FE one do not touch, and the coupling would have to glue it through the DEs in
 // between (and across any crack they hold).
 TEST(PackingTemplate, BondsIntoFeElementsThatDoNotTouchTheDesOwnFlagNothing) {
-  Box b;
-  b.mesh = make_box(Vec3(0, 0, 0), Vec3(0.009, 0.006, 0.006), {36, 2, 2}, ElementType::H8);
-  b.adjacency = build_face_adjacency(b.mesh);
-  CookConfig cook;
-  cook.radii.mean = 0.5e-3;
-  cook.radii.spread = 0.25;
-  cook.seed = 8;
-  b.t = make_packing_template(b.mesh, b.adjacency, cook);
+  const Box b = box(0.009, 36, 8); // 0.25 mm cells
   // Part: x < 3 mm; the 0.25 mm layer beyond it is DE already, the rest stays FE.
   const std::vector<Index> part = elements_below_x(b.mesh, 0.003, true);
   auto stays_fe = [&](Index e) { return element_centroid(b.mesh, e).x() > 0.00325; };
