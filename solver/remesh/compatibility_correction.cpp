@@ -15,9 +15,17 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
   const auto sz = [](Index i) { return static_cast<std::size_t>(i); };
   if (in.coupled.empty()) return out;
   FDEM_ASSERT(in.target_displacement.rows() == static_cast<Index>(in.coupled.size()));
+  // Only beams with a movable end enter (the rest of the network is neither solved for nor
+  // loaded by the change): late in the Kalthoff run the whole network's tangent made the
+  // correction 1.5 s an event for a few hundred movable DEs among 25,000.
+  std::vector<std::uint8_t> left_out(in.beams->broken);
+  left_out.resize(static_cast<std::size_t>(in.beams->size()), 0);
+  for (Index b = 0; b < in.beams->size(); ++b)
+    if (!in.movable[sz(in.beams->pairs(b, 0))] && !in.movable[sz(in.beams->pairs(b, 1))])
+      left_out[sz(b)] = 1;
   const Eigen::SparseMatrix<double> k =
       assemble_beam_tangent(*in.reference, *in.orientation0, in.beams->pairs, in.beams->stiffness,
-                            in.beams->ends, in.beams->broken);
+                            in.beams->ends, left_out);
   // Dof classes: r (solved), p (prescribed change: the coupled DEs), and fixed (the DEs
   // outside `movable`, unchanged): only r and p enter.
   std::vector<int> cls(sz(6 * n), 2); // 0 r, 1 p, 2 fixed
@@ -44,41 +52,65 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
       du_p[6 * p + a] = in.target_displacement(row, a) - displacement(p, a);
       dv_p[6 * p + a] = in.target_velocity(row, a) - velocity(p, a);
     }
-    if (in.hold_coupled_rotations)
+    const bool pinned = in.pin_arm.rows() > 0 && (in.pinned.empty() || in.pinned[k2]);
+    if (in.hold_coupled_rotations || (in.pin_arm.rows() > 0 && !pinned))
       for (int a = 3; a < 6; ++a) cls[sz(6 * p + a)] = 1;
     out.max_coupled_change = std::max(
         out.max_coupled_change, (displacement.row(p) - in.target_displacement.row(row)).norm());
   }
+  // Coupled DEs pinned at their points: the rotation is solved for and the translation
+  // follows it, ΔU = ΔU_c + d × Δθ (and ΔV = ΔV_c + d × Δω), so the point stays on its target.
+  const bool pin = in.pin_arm.rows() > 0;
+  FDEM_ASSERT(!pin || (!in.hold_coupled_rotations &&
+                       in.pin_arm.rows() == static_cast<Index>(in.coupled.size()) &&
+                       (in.pinned.empty() || in.pinned.size() == in.coupled.size())));
+  std::vector<Index> arm_of(sz(n), -1);
+  if (pin)
+    for (std::size_t k2 = 0; k2 < in.coupled.size(); ++k2)
+      if (prescribed[k2] && (in.pinned.empty() || in.pinned[k2]))
+        arm_of[sz(in.coupled[k2])] = static_cast<Index>(k2);
   std::vector<Index> r_index(sz(6 * n), -1);
   Index nr = 0;
   for (Index d = 0; d < 6 * n; ++d)
     if (cls[sz(d)] == 0) r_index[sz(d)] = nr++;
-  std::vector<Eigen::Triplet<double>> t;
-  Eigen::VectorXd rhs_u = Eigen::VectorXd::Zero(nr), rhs_v = Eigen::VectorXd::Zero(nr);
-  Eigen::VectorXd u_t;
-  if (in.relax) {
-    u_t.resize(6 * n);
+  // T maps the solved unknowns to dof changes: Δ = T q + ΔU_p.
+  std::vector<Eigen::Triplet<double>> tt;
+  for (Index d = 0; d < 6 * n; ++d) {
+    if (r_index[sz(d)] >= 0) tt.emplace_back(d, r_index[sz(d)], 1.0);
+    const Index p = d / 6;
+    const int a = static_cast<int>(d % 6);
+    if (cls[sz(d)] != 1 || a >= 3 || arm_of[sz(p)] < 0) continue;
+    const Vec3 arm = in.pin_arm.row(arm_of[sz(p)]).transpose();
+    for (int b = 0; b < 3; ++b) {
+      // (d × Δθ)_a = Σ_b ε_{a c b} d_c Δθ_b
+      const Vec3 e = Vec3::Unit(b);
+      const double coef = arm.cross(e)[a];
+      const Index q = r_index[sz(6 * p + 3 + b)];
+      if (coef != 0.0 && q >= 0) tt.emplace_back(d, q, coef);
+    }
+  }
+  Eigen::SparseMatrix<double> tmap(6 * n, nr);
+  tmap.setFromTriplets(tt.begin(), tt.end());
+  Eigen::VectorXd force_u = -(k * du_p), force_v = -(k * dv_p);
+  if (in.relax && in.residual_force.size() == 6 * n) {
+    force_u += in.residual_force;
+  } else if (in.relax) {
+    Eigen::VectorXd u_t(6 * n);
     for (Index p = 0; p < n; ++p)
       for (int a = 0; a < 3; ++a) {
         u_t[6 * p + a] = displacement(p, a);
         u_t[6 * p + 3 + a] = rotation(p, a);
       }
+    force_u -= k * u_t;
   }
+  const Eigen::VectorXd rhs_u = tmap.transpose() * force_u, rhs_v = tmap.transpose() * force_v;
+  const Eigen::SparseMatrix<double> kq = tmap.transpose() * k * tmap;
+  std::vector<Eigen::Triplet<double>> t;
   Eigen::VectorXd diag = Eigen::VectorXd::Zero(nr);
-  for (Index col = 0; col < k.outerSize(); ++col)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(k, col); it; ++it) {
-      const Index ri = r_index[sz(it.row())];
-      if (ri < 0) continue;
-      if (in.relax) rhs_u[ri] -= it.value() * u_t[col];
-      const int cc = cls[sz(col)];
-      if (cc == 0) {
-        const Index ci = r_index[sz(col)];
-        t.emplace_back(ri, ci, it.value());
-        if (ci == ri) diag[ri] += it.value();
-      } else if (cc == 1) {
-        rhs_u[ri] -= it.value() * du_p[col];
-        rhs_v[ri] -= it.value() * dv_p[col];
-      }
+  for (Index col = 0; col < kq.outerSize(); ++col)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(kq, col); it; ++it) {
+      t.emplace_back(it.row(), it.col(), it.value());
+      if (it.row() == it.col()) diag[it.row()] += it.value();
     }
   // A runaway solution (an ill-posed system despite the shift) is refused; the floor keeps a
   // correction of round-off size (a state that needs none) from counting as one.
@@ -136,26 +168,30 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
       return out;
     }
     out.max_change = max_t;
+    const Eigen::VectorXd du = tmap * dur, dv = tmap * dvr;
     for (Index d = 0; d < 6 * n; ++d) {
-      const Index ri = r_index[sz(d)];
-      if (ri < 0) continue;
+      if (cls[sz(d)] != 0 && !(cls[sz(d)] == 1 && arm_of[sz(d / 6)] >= 0 && d % 6 < 3)) continue;
       const Index p = d / 6;
       const int a = static_cast<int>(d % 6);
       if (a < 3) {
-        displacement(p, a) += dur[ri];
-        velocity(p, a) += dvr[ri];
+        displacement(p, a) += du[d];
+        velocity(p, a) += dv[d];
       } else {
-        rotation(p, a - 3) += dur[ri];
-        angular_velocity(p, a - 3) += dvr[ri];
+        rotation(p, a - 3) += du[d];
+        angular_velocity(p, a - 3) += dv[d];
       }
     }
   }
   out.solved = true;
+  // The prescribed part last: the targets themselves (plus d × Δθ when pinned, added above
+  // onto the transferred values, which the targets replace here).
   for (std::size_t k2 = 0; k2 < in.coupled.size(); ++k2) {
     if (!prescribed[k2]) continue;
     const Index p = in.coupled[k2];
-    displacement.row(p) = in.target_displacement.row(static_cast<Index>(k2));
-    velocity.row(p) = in.target_velocity.row(static_cast<Index>(k2));
+    for (int a = 0; a < 3; ++a) {
+      displacement(p, a) += du_p[6 * p + a];
+      velocity(p, a) += dv_p[6 * p + a];
+    }
   }
   return out;
 }

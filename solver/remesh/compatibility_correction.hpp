@@ -45,6 +45,17 @@ struct CompatibilityInput {
   MatX3d target_displacement;          // (coupled, 3) U_c
   MatX3d target_velocity;              // (coupled, 3) V_c
   bool hold_coupled_rotations = false; // the coupled DEs' rotations are prescribed (kept) too
+  // (coupled, 3) or empty: pin each coupled DE at its point instead, the arm d from its
+  // centre to the point: its rotation is solved for like a free dof and its translation
+  // follows, U = U_c − Δθ × d, so the point stays on the target (the moment of the beams
+  // about the point is then balanced or kept, like the forces on the free DEs). Excludes
+  // hold_coupled_rotations.
+  MatX3d pin_arm;
+  // (coupled) or empty (all): which coupled DEs pin_arm pins; the others keep their
+  // rotations as with hold_coupled_rotations. A DE pinned with nothing but other pinned DEs
+  // around it can turn with them about the line through their points at no cost (two
+  // pinned DEs bonded only to each other: a mechanism, and a runaway solve).
+  std::vector<std::uint8_t> pinned;
   // (coupled) or empty: the largest |U_c − U_c^t| a target may ask. A coupled DE asked more
   // is not prescribed but solved for like the free ones (counted in `left_free`): its FE
   // face and its place in the transferred state then disagree by more than a correction of
@@ -54,6 +65,10 @@ struct CompatibilityInput {
   // K_rc ΔU_c for displacements; velocities as without): the non-affine relaxation of the
   // transferred state between the prescribed DEs, done statically at the event.
   bool relax = false;
+  // (6N: force and torque per DE) or empty: the forces on the DEs in the given state, which
+  // the relaxation balances (beams whose rest state is not the reference, e.g. junction
+  // beams, and contacts count as they act); empty: the linear forces −K U of the beams.
+  Eigen::VectorXd residual_force;
 };
 
 struct CompatibilityResult {

@@ -974,8 +974,21 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
     all.pairs.row(static_cast<Index>(b)) << pairs[b][0], pairs[b][1];
   all.broken = std::move(broken);
 
+  // The rows of the coupling before the event, by DE (old DEs keep their indices).
+  std::vector<std::pair<Index, Vec3>> old_rows;
+  for (const CouplingPoint& cp : coupling_.interface().points)
+    old_rows.emplace_back(cp.particle, cp.point);
+  // The state at t^n is (u^n, v^n): removing elements changes the forces from now on, not
+  // the velocities the nodes have. deactivate_elements puts v^n = v^{n−½} + ½Δt a^n with
+  // the accelerations of the trimmed mesh alone (right for an FE part on its own), which
+  // on the interface nodes lack both the removed elements' and the coupling's forces: the
+  // rows still met before the event then missed by 0.3–1 m/s on the Kalthoff case at
+  // 16.5 m/s, and the first coupled step took that out as an impulse on the DEs.
   // Remove the replaced elements, then install the new DE model and its coupling.
+  const MatX3d v_at_event = fs_.v;
   deactivate_elements(fe_, fs_, new_elements);
+  for (Index i = 0; i < fe_.num_nodes(); ++i)
+    if (fs_.node_active[static_cast<std::size_t>(i)]) fs_.v.row(i) = v_at_event.row(i);
   const double coupling_before = coupling_seconds_;
   install_de(all, initial);
   rec.seconds_factorisation = coupling_seconds_ - coupling_before;
@@ -984,14 +997,15 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
     junction_beams.push_back(all.rest[k].beam);
   if (c_.remesh.compatibility_correction && coupling_.num_points() > 0) {
     t0 = std::chrono::steady_clock::now();
-    correct_new_des(all, n_keep, junction_beams);
+    correct_new_des(all, n_keep, junction_beams, old_rows);
     rec.seconds_correction = seconds_since(t0);
   }
-  // The new end of a junction beam is relaxed at its reference moved by what the
-  // correction changed, so the beam keeps the FE strain along it: the correction, which
-  // holds the old DEs, would otherwise load the junction with its whole change (it raised
-  // the junction beams' mean strain 1.5–2× on the Kalthoff case).
-  if (!junction_beams.empty()) {
+  // Without the relaxation, the new end of a junction beam is relaxed at its reference
+  // moved by what the correction changed, so the beam keeps the FE strain along it: the
+  // correction, which holds the old DEs, would otherwise load the junction with its whole
+  // change (it raised the junction beams' mean strain 1.5–2× on the Kalthoff case). The
+  // relaxation balances the junction beams with the rest instead.
+  if (!junction_beams.empty() && !(c_.remesh.compatibility_correction && c_.remesh.relax_new_des)) {
     const ParticleState& ps = de_->particles();
     for (std::size_t k = junction_rest_begin; k < all.rest.size(); ++k) {
       BeamRest& r = all.rest[k];
@@ -1038,7 +1052,8 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
 }
 
 void Simulation::correct_new_des(const DeArrays& a, Index first_new,
-                                 std::span<const Index> ignored_beams) {
+                                 std::span<const Index> junction_beams,
+                                 const std::vector<std::pair<Index, Vec3>>& old_rows) {
   const Index n = a.radius.size();
   const std::vector<Quat> identity(static_cast<std::size_t>(n), Quat::Identity());
   MatX3d u = a.position - a.reference, theta(n, 3);
@@ -1046,15 +1061,48 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
     theta.row(p) =
         rotation_vector_from_quat(a.orientation[static_cast<std::size_t>(p)]).transpose();
   MatX3d v = a.velocity, w = a.angular_velocity;
+  const bool relax = c_.remesh.relax_new_des;
   CompatibilityInput in;
   in.reference = &a.reference;
   in.orientation0 = &identity;
-  // Ignored beams take no part in the correction's equilibrium (flagged broken in a copy).
-  BeamSet beams = de_->beams();
-  for (const Index b : ignored_beams) beams.broken[static_cast<std::size_t>(b)] = 1;
-  in.beams = &beams;
   in.movable.assign(static_cast<std::size_t>(n), 0);
   for (Index p = first_new; p < n; ++p) in.movable[static_cast<std::size_t>(p)] = 1;
+  BeamSet beams = de_->beams();
+  if (relax) {
+    // The old DEs at the junction take part: each lost the coupling force that held it (or
+    // has a new row) and gained junction beams, and held where it was it met the new part
+    // with unbalanced forces. On the Kalthoff case at 16.5 m/s they and the new DEs beside
+    // them started at 4–6e7 m/s² (F/m; a relaxed part alone: 3e5) and rang.
+    for (const Index b : junction_beams)
+      for (int e = 0; e < 2; ++e) in.movable[static_cast<std::size_t>(beams.pairs(b, e))] = 1;
+    std::map<Index, Vec3> before(old_rows.begin(), old_rows.end());
+    for (const CouplingPoint& cp : coupling_.interface().points) {
+      if (cp.particle >= first_new) continue;
+      const auto it = before.find(cp.particle);
+      if (it == before.end() || (it->second - cp.point).norm() > 1e-12 * a.radius[cp.particle])
+        in.movable[static_cast<std::size_t>(cp.particle)] = 1;
+      before.erase(cp.particle);
+    }
+    for (const auto& [p, point] : before) in.movable[static_cast<std::size_t>(p)] = 1;
+    // Balanced are the forces the beams exert, junction beams (whose rest state is not the
+    // reference) included; contacts are left out (the tangent has no contact stiffness: a
+    // DE held by contacts alone would have nothing to balance them with).
+    in.residual_force = Eigen::VectorXd::Zero(6 * n);
+    for (Index b = 0; b < beams.size(); ++b) {
+      if (beams.broken[static_cast<std::size_t>(b)]) continue;
+      const BeamResponse r = de_->beam_response(b);
+      const Index i = beams.pairs(b, 0), j = beams.pairs(b, 1);
+      in.residual_force.segment<3>(6 * i) += r.force_i;
+      in.residual_force.segment<3>(6 * j) -= r.force_i;
+      in.residual_force.segment<3>(6 * i + 3) += r.torque_i;
+      in.residual_force.segment<3>(6 * j + 3) += r.torque_j;
+    }
+  } else {
+    // Without the relaxation the junction beams keep their bonding state and take no part
+    // (flagged broken in a copy).
+    for (const Index b : junction_beams) beams.broken[static_cast<std::size_t>(b)] = 1;
+  }
+  in.beams = &beams;
   // The components a boundary condition prescribes keep their transferred values: the
   // condition holds them, so a relaxation that moved them would leave the beams strained
   // against it for good (on the reduced notched plate, 39 broken beams at the held end);
@@ -1062,16 +1110,19 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
   in.held.assign(static_cast<std::size_t>(6 * n), 0);
   for (const KinematicBC& bc : de_->boundary_conditions())
     for (const Index p : bc.particles) {
-      if (p < first_new) continue;
+      if (!in.movable[static_cast<std::size_t>(p)]) continue;
       for (int k = 0; k < 3; ++k)
         if (bc.mode[static_cast<std::size_t>(k)] != DofMode::free)
           in.held[static_cast<std::size_t>(6 * p + k)] = 1;
       if (bc.fix_rotation)
         for (int k = 3; k < 6; ++k) in.held[static_cast<std::size_t>(6 * p + k)] = 1;
     }
-  // The coupled DEs keep the transferred rotation, so that their targets (built with it)
-  // put X* exactly on the FE face.
-  in.hold_coupled_rotations = true;
+  // Each coupled DE is pinned at its row's point: its translation puts the point on the FE
+  // field and its rotation is solved for, so that with the relaxation the moment of its
+  // beams about the point is balanced too. Kept at the transferred rotation (as before),
+  // the coupled DEs of the Kalthoff case at 16.5 m/s started with 1.6e11 rad/s² about
+  // their points (6e8 pinned) and spun up to 1–4e4 rad/s within a few steps.
+  in.hold_coupled_rotations = false;
   // The transferred state is the FE field, affine across each element; a random beam
   // lattice in it is stiffer than in its own equilibrium (σ_zz 1.28× the FE stress against
   // 1.07× relaxed), and left to relax dynamically it rang: on the Kalthoff case at 16.5 m/s
@@ -1080,6 +1131,7 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
   // 2,161), largest energy jump 0.46 % (1.22 %).
   in.relax = c_.remesh.relax_new_des;
   std::vector<std::pair<Vec3, Vec3>> targets;
+  std::vector<Vec3> arms;
   for (const CouplingPoint& cp : coupling_.interface().points) {
     if (!in.movable[static_cast<std::size_t>(cp.particle)]) continue;
     const Vec3 d =
@@ -1097,9 +1149,13 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
     // jump). Cut from the template, a part of that plate in an element the crack had
     // sheared took 0.4 r moves under half a radius of reach: a 13.8 % jump (1.0 % at 0.3).
     in.target_reach.push_back(0.3 * a.radius[cp.particle]);
+    arms.push_back(d);
     targets.emplace_back(uf - theta.row(cp.particle).transpose().cross(d),
                          vf - w.row(cp.particle).transpose().cross(d));
   }
+  in.pin_arm.resize(static_cast<Index>(arms.size()), 3);
+  for (std::size_t k = 0; k < arms.size(); ++k)
+    in.pin_arm.row(static_cast<Index>(k)) = arms[k].transpose();
   in.target_displacement.resize(static_cast<Index>(targets.size()), 3);
   in.target_velocity.resize(static_cast<Index>(targets.size()), 3);
   for (std::size_t k = 0; k < targets.size(); ++k) {
@@ -1107,7 +1163,34 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
     in.target_velocity.row(static_cast<Index>(k)) = targets[k].second.transpose();
   }
   if (in.coupled.empty()) return; // no new DE is coupled: nothing to put on a face
-  const CompatibilityResult r = correct_compatibility(in, u, theta, v, w);
+  CompatibilityResult r = correct_compatibility(in, u, theta, v, w);
+  if (!r.solved) {
+    // Pinned DEs bonded to nothing but other pinned ones can turn together about the line
+    // through their points at no cost (two bonded only to each other: a mechanism, and the
+    // solve runs away; the reduced notched plate's thin column). Those keep their rotations.
+    std::vector<std::uint8_t> is_coupled(static_cast<std::size_t>(n), 0),
+        has_free(static_cast<std::size_t>(n), 0);
+    for (const Index p : in.coupled) is_coupled[static_cast<std::size_t>(p)] = 1;
+    const auto free_de = [&](Index p) {
+      return in.movable[static_cast<std::size_t>(p)] && !is_coupled[static_cast<std::size_t>(p)];
+    };
+    for (Index b = 0; b < beams.size(); ++b) {
+      if (beams.broken[static_cast<std::size_t>(b)]) continue;
+      const Index i = beams.pairs(b, 0), j = beams.pairs(b, 1);
+      if (free_de(j)) has_free[static_cast<std::size_t>(i)] = 1;
+      if (free_de(i)) has_free[static_cast<std::size_t>(j)] = 1;
+    }
+    for (const Index p : in.coupled) in.pinned.push_back(has_free[static_cast<std::size_t>(p)]);
+    r = correct_compatibility(in, u, theta, v, w);
+    if (!r.solved) {
+      log::warn("compatibility correction with the coupled DEs pinned failed (", r.failure,
+                "); holding their rotations");
+      in.pin_arm.resize(0, 3);
+      in.pinned.clear();
+      in.hold_coupled_rotations = true;
+      r = correct_compatibility(in, u, theta, v, w);
+    }
+  }
   if (!r.solved) {
     log::warn("compatibility correction skipped: ", r.failure);
     return;

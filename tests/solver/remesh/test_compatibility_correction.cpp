@@ -247,3 +247,100 @@ TEST(CompatibilityCorrection, RelaxBringsTheFreeDesToEquilibrium) {
   for (std::size_t c = 0; c < s.in.coupled.size(); ++c)
     EXPECT_EQ(s.u.row(s.in.coupled[c]), s.in.target_displacement.row(static_cast<Index>(c)));
 }
+
+// pin_arm: each coupled DE is pinned at its point X° = x + d. Its rotation is solved for
+// and its translation follows it, so X° stays on the target (u + θ × d unchanged), and
+// relaxed, the moment of its beams about X° is balanced as the forces on the free DEs
+// are. Held at the transferred rotations instead, the coupled DEs keep that moment.
+TEST(CompatibilityCorrection, PinnedCoupledDesBalanceTheMomentAboutTheirPoints) {
+  const double r = 1e-3;
+  const Lattice l = lattice(6, 4, 4, r);
+  const Eigen::SparseMatrix<double> k =
+      assemble_beam_tangent(l.x, l.identity, l.beams.pairs, l.beams.stiffness, l.beams.ends);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  Transferred base = setup(l, r);
+  for (Index p = 0; p < l.x.rows(); ++p)
+    if (base.in.movable[static_cast<std::size_t>(p)])
+      for (int a = 0; a < 3; ++a) base.u(p, a) += 2e-7 * jitter(rng);
+  base.in.relax = true;
+  MatX3d arms(static_cast<Index>(base.in.coupled.size()), 3);
+  for (Index c = 0; c < arms.rows(); ++c)
+    arms.row(c) << -0.5 * r, 0.3 * r * jitter(rng), 0.3 * r * jitter(rng);
+  // |moment about X°| of each coupled DE (linear forces −K U), and the largest.
+  const auto moments = [&](const Transferred& s) {
+    const Eigen::VectorXd f = -(k * stacked(s.u, s.theta));
+    double worst = 0;
+    for (Index c = 0; c < arms.rows(); ++c) {
+      const Index p = s.in.coupled[static_cast<std::size_t>(c)];
+      const Vec3 force = f.segment<3>(6 * p), torque = f.segment<3>(6 * p + 3);
+      worst = std::max(worst, (torque - Vec3(arms.row(c).transpose()).cross(force)).norm());
+    }
+    return worst;
+  };
+  Transferred held = base, pinned = base;
+  ASSERT_TRUE(correct_compatibility(held.in, held.u, held.theta, held.v, held.w).solved);
+  pinned.in.hold_coupled_rotations = false;
+  pinned.in.pin_arm = arms;
+  const CompatibilityResult res =
+      correct_compatibility(pinned.in, pinned.u, pinned.theta, pinned.v, pinned.w);
+  ASSERT_TRUE(res.solved) << res.failure;
+  const double m_held = moments(held), m_pinned = moments(pinned);
+  std::printf("largest moment of the beams about a coupled DE's point: %.3g N m held, %.3g N m "
+              "pinned\n",
+              m_held, m_pinned);
+  EXPECT_GT(m_held, 1e-6);
+  EXPECT_LT(m_pinned, 1e-6 * m_held);
+  for (Index c = 0; c < arms.rows(); ++c) {
+    const Index p = pinned.in.coupled[static_cast<std::size_t>(c)];
+    const Vec3 d = arms.row(c).transpose();
+    const Vec3 point_before = pinned.in.target_displacement.row(c).transpose() +
+                              Vec3(base.theta.row(p).transpose()).cross(d);
+    const Vec3 point_after =
+        pinned.u.row(p).transpose() + Vec3(pinned.theta.row(p).transpose()).cross(d);
+    EXPECT_LT((point_after - point_before).norm(), 1e-12 * r) << p;
+  }
+  // The free DEs are still balanced.
+  const Eigen::VectorXd f = k * stacked(pinned.u, pinned.theta);
+  std::set<Index> coupled(pinned.in.coupled.begin(), pinned.in.coupled.end());
+  double worst = 0, scale = 0;
+  for (Index p = 0; p < l.x.rows(); ++p) {
+    scale = std::max(scale, f.segment<3>(6 * p).norm());
+    if (!pinned.in.movable[static_cast<std::size_t>(p)] || coupled.count(p)) continue;
+    worst = std::max(worst, f.segment<6>(6 * p).norm());
+  }
+  EXPECT_LT(worst, 1e-6 * scale);
+}
+
+// Two pinned DEs bonded only to each other turn together about the line through their
+// points at no cost: the solve has nothing to hold that mode, runs away and says so; not
+// pinned (their rotations kept), the same pair is corrected.
+TEST(CompatibilityCorrection, PinnedPairBondedOnlyToEachOtherIsAMechanism) {
+  const double r = 1e-3;
+  const Lattice l = lattice(2, 1, 1, r);
+  Transferred s;
+  s.u = MatX3d::Zero(2, 3);
+  s.theta = MatX3d::Zero(2, 3);
+  s.theta.row(0) << 2e-4, -1e-4, 3e-4;
+  s.v = MatX3d::Zero(2, 3);
+  s.w = MatX3d::Zero(2, 3);
+  s.in.reference = &l.x;
+  s.in.orientation0 = &l.identity;
+  s.in.beams = &l.beams;
+  s.in.movable = {1, 1};
+  s.in.coupled = {0, 1};
+  s.in.target_displacement = MatX3d::Zero(2, 3);
+  s.in.target_velocity = MatX3d::Zero(2, 3);
+  s.in.relax = true;
+  s.in.pin_arm.resize(2, 3);
+  s.in.pin_arm << 0, -0.5 * r, 0, 0, -0.5 * r, 0;
+  Transferred pinned = s;
+  const CompatibilityResult bad =
+      correct_compatibility(pinned.in, pinned.u, pinned.theta, pinned.v, pinned.w);
+  EXPECT_FALSE(bad.solved);
+  EXPECT_NE(bad.failure.find("ran away"), std::string::npos) << bad.failure;
+  EXPECT_EQ(pinned.theta, s.theta); // refused: nothing changed
+  s.in.pinned = {0, 0};
+  ASSERT_TRUE(correct_compatibility(s.in, s.u, s.theta, s.v, s.w).solved);
+  EXPECT_EQ(s.theta.row(0), Vec3(2e-4, -1e-4, 3e-4).transpose());
+}

@@ -293,6 +293,76 @@ TEST(RemeshEvent, ExtendJunctionBeamsStartWithTheFeStrainAlongThem) {
   EXPECT_LT(err_junction, 1.5 * err_inside + 0.05 * strain);
 }
 
+// An extension starts from the state it replaces: the FE nodes that stay keep their
+// velocities, every row of the new coupling (carried over, moved, or new) holds at once,
+// so the first coupled step has no mismatch to take out as an impulse, and the beams
+// leave the new DEs and the old ones at the junction balanced (they were not: the removal
+// recomputed the interface nodes' velocities without the removed elements' and the
+// coupling's forces, and the old DEs at the junction kept the place where the coupling
+// force, now gone, had held them).
+TEST(RemeshEvent, AnExtensionKeepsTheVelocitiesMeetsEveryRowAndBalancesTheJunction) {
+  Simulation sim(pulled_block(), fs::path(FDEM_DATA_DIR));
+  lower_half_substituted(sim, 150);
+  const Index n_old = sim.de()->num_particles();
+  const MatX3d v_fe = sim.fe_state().v;
+  double v_scale = 0;
+  for (Index i = 0; i < v_fe.rows(); ++i) v_scale = std::max(v_scale, v_fe.row(i).norm());
+  ASSERT_GT(v_scale, 0.1);
+  ASSERT_LT(sim.coupling().max_velocity_mismatch(sim.fe_state(), *sim.de(), false),
+            1e-12 * v_scale);
+  const EventRecord ev = sim.substitute_now(elements_in(sim, 0.04, 0.06), sim.stable_step());
+  ASSERT_GT(ev.des_added, 50);
+  const FemState& fs = sim.fe_state();
+  Index changed = 0;
+  for (Index i = 0; i < fs.v.rows(); ++i)
+    if (fs.node_active[static_cast<std::size_t>(i)] && fs.v.row(i) != v_fe.row(i)) ++changed;
+  EXPECT_EQ(changed, 0);
+  const DemModel& de = *sim.de();
+  const double mismatch = sim.coupling().max_velocity_mismatch(fs, de, false);
+  // Net beam force on each free DE that is new or ends a junction beam, against the mean
+  // axial force of the beams on them.
+  const Index n = de.num_particles();
+  std::vector<std::uint8_t> watched(static_cast<std::size_t>(n), 0), held(watched);
+  for (Index p = n_old; p < n; ++p) watched[static_cast<std::size_t>(p)] = 1;
+  for (Index b = 0; b < de.num_beams(); ++b)
+    if (de.beams().pairs(b, 0) < n_old && de.beams().pairs(b, 1) >= n_old)
+      watched[static_cast<std::size_t>(de.beams().pairs(b, 0))] = 1;
+  for (const CouplingPoint& cp : sim.coupling().interface().points)
+    held[static_cast<std::size_t>(cp.particle)] = 1;
+  for (Index p = 0; p < n; ++p)
+    for (int c = 0; c < 3; ++c)
+      if (de.translation_prescribed(p, c)) held[static_cast<std::size_t>(p)] = 1;
+  MatX3d f = MatX3d::Zero(n, 3);
+  double axial = 0;
+  Index counted = 0;
+  for (Index b = 0; b < de.num_beams(); ++b) {
+    if (de.beams().broken[static_cast<std::size_t>(b)]) continue;
+    const BeamResponse r = de.beam_response(b);
+    const Index i = de.beams().pairs(b, 0), j = de.beams().pairs(b, 1);
+    f.row(i) += r.force_i.transpose();
+    f.row(j) -= r.force_i.transpose();
+    if (watched[static_cast<std::size_t>(i)] || watched[static_cast<std::size_t>(j)]) {
+      axial += std::abs(r.axial_force);
+      ++counted;
+    }
+  }
+  ASSERT_GT(counted, 100);
+  axial /= static_cast<double>(counted);
+  double worst = 0;
+  Index free_watched = 0;
+  for (Index p = 0; p < n; ++p) {
+    if (!watched[static_cast<std::size_t>(p)] || held[static_cast<std::size_t>(p)]) continue;
+    worst = std::max(worst, f.row(p).norm());
+    ++free_watched;
+  }
+  std::printf("after the extension: row mismatch %.3g m/s (velocities up to %.3g m/s); net beam "
+              "force on %ld free new or junction DEs up to %.3g N, mean axial force %.3g N\n",
+              mismatch, v_scale, static_cast<long>(free_watched), worst, axial);
+  ASSERT_GT(free_watched, 20);
+  EXPECT_LT(mismatch, 1e-9 * v_scale);
+  EXPECT_LT(worst, 0.05 * axial);
+}
+
 // Largest relative gap (|x_i − x_j| / (r_i + r_j) − 1, reference positions) of the beams
 // with both ends in [first, last).
 double largest_gap(const DemModel& de, Index first, Index last) {
