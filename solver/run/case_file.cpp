@@ -134,6 +134,11 @@ void RemeshSection::declare(Section<RemeshSection>& s) {
             "with the compatibility correction: also bring the new DEs to the static "
             "equilibrium of their own beams between the coupled ones (false: keep the beam "
             "forces of the transferred state, the paper's eq. 45)");
+  s.integer("relax_depth", &RemeshSection::relax_depth, 4, Range::closed(0, 100),
+            "with relax_new_des, on an extension: the old DEs at the junction (an end of a "
+            "junction beam, or a coupling row that changed) and those up to this many beams "
+            "from them are relaxed with the new part, so the junction starts balanced "
+            "without loading the old DEs behind it (0: the junction DEs only)");
   s.integer("max_events", &RemeshSection::max_events, 1000, Range::closed(0, 1e9),
             "stop substituting after this many events");
 }

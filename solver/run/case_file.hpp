@@ -90,6 +90,7 @@ struct RemeshSection {
   std::string packing = "template";   // template | per_region (extend mode)
   bool compatibility_correction = true;
   bool relax_new_des = true;
+  std::int64_t relax_depth = 4; // beam hops of old DEs relaxed with an extension's junction
   std::int64_t max_events = 1000;
   static void declare(Section<RemeshSection>& s);
 };

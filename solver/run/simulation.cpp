@@ -975,9 +975,11 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   all.broken = std::move(broken);
 
   // The rows of the coupling before the event, by DE (old DEs keep their indices).
+  // The rows of the coupling before the event, by the DEs' indices in the new arrays.
   std::vector<std::pair<Index, Vec3>> old_rows;
   for (const CouplingPoint& cp : coupling_.interface().points)
-    old_rows.emplace_back(cp.particle, cp.point);
+    if (const Index p = old_to_new[static_cast<std::size_t>(cp.particle)]; p >= 0)
+      old_rows.emplace_back(p, cp.point);
   // The state at t^n is (u^n, v^n): removing elements changes the forces from now on, not
   // the velocities the nodes have. deactivate_elements puts v^n = v^{n−½} + ½Δt a^n with
   // the accelerations of the trimmed mesh alone (right for an FE part on its own), which
@@ -1084,6 +1086,21 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
       before.erase(cp.particle);
     }
     for (const auto& [p, point] : before) in.movable[static_cast<std::size_t>(p)] = 1;
+    // ... and those up to relax_depth beams behind them: relaxed alone, the junction DEs
+    // moved by µm and loaded the held DEs behind them instead (the impact block: 1.1 m/s
+    // of non-affine velocity noise in the DE regions after its events, 0.5 m/s at depth 4,
+    // where the fully DEM block shows 0.2 m/s and one event alone 0.5 m/s; the Kalthoff
+    // case at 16.5 m/s: 91 broken beams by 30 µs, 73 at depth 4, fully DEM 38).
+    for (std::int64_t h = 0; h < c_.remesh.relax_depth; ++h) {
+      std::vector<std::uint8_t> grown = in.movable;
+      for (Index b = 0; b < beams.size(); ++b) {
+        if (beams.broken[static_cast<std::size_t>(b)]) continue;
+        const Index i = beams.pairs(b, 0), j = beams.pairs(b, 1);
+        if (in.movable[static_cast<std::size_t>(i)]) grown[static_cast<std::size_t>(j)] = 1;
+        if (in.movable[static_cast<std::size_t>(j)]) grown[static_cast<std::size_t>(i)] = 1;
+      }
+      in.movable = std::move(grown);
+    }
     // Balanced are the forces the beams exert, junction beams (whose rest state is not the
     // reference) included; contacts are left out (the tangent has no contact stiffness: a
     // DE held by contacts alone would have nothing to balance them with).

@@ -129,9 +129,10 @@ private:
   void make_template(); // remesh.packing template
   // Moves the DEs from first_new on so the coupled ones sit on the FE faces (sec. 5.3),
   // keeping the forces of the beams on them except the junction beams'; with
-  // remesh.relax_new_des, relaxes them and the old DEs at the junction (an end of a
-  // junction beam, or a coupling row that `old_rows`, the rows before the event, does not
-  // have) to the equilibrium of all their beams instead.
+  // remesh.relax_new_des, relaxes them, the old DEs at the junction (an end of a junction
+  // beam, or a coupling row that `old_rows`, the rows before the event, does not have) and
+  // the old DEs up to remesh.relax_depth beams from those to the equilibrium of all their
+  // beams instead.
   void correct_new_des(const DeArrays& installed, Index first_new,
                        std::span<const Index> junction_beams,
                        const std::vector<std::pair<Index, Vec3>>& old_rows);
