@@ -3,8 +3,10 @@
 # release preset, then runs
 #   1. the paper's coupled bar (sec. 6.1): FE only, DE only, half/half coupled, and plots
 #      the reaction histories and the interface displacements (out/demo/coupled_bar.png);
-#   2. the Kalthoff-Winkler impact (sec. 6.3) with adaptive FE -> DE substitution, and
-#      plots the FE/DE regions with the crack, the energy budget and the crack-angle fit
+#   2. the Kalthoff-Winkler impact (sec. 6.3) at 16.5 m/s with adaptive FE -> DE
+#      substitution (data/cases/03_kalthoff_16p5.yaml; at the paper's 10 m/s this beam
+#      model, adaptive or fully DEM, breaks a few beams at the tip but no crack), and plots
+#      the FE/DE regions with the crack, the energy budget and the crack-angle fit
 #      (out/demo/kalthoff/figure_*.png).
 # Each run leaves results.h5, results.xdmf (open in ParaView) and summary.json in its
 # folder under out/demo/. Extra arguments go to every solver run (e.g. --threads 2).
@@ -20,7 +22,7 @@ for run in 01_coupled_bar_fe 01_coupled_bar_de 01_coupled_bar; do
 done
 /usr/bin/python3 scripts/plot_coupled_bar.py out/demo/01_coupled_bar out/demo/01_coupled_bar_fe \
   out/demo/01_coupled_bar_de -o out/demo/coupled_bar.png --json out/demo/coupled_bar.json
-"$solver" run data/cases/03_kalthoff.yaml -o out/demo/kalthoff "$@"
+"$solver" run data/cases/03_kalthoff_16p5.yaml -o out/demo/kalthoff "$@"
 /usr/bin/python3 scripts/plot_case.py out/demo/kalthoff --crack-tip 0.05 0.025 --reaction impact \
   --times 3e-5 6e-5 9e-5 --json out/demo/kalthoff/measured.json >/dev/null
 echo "demo: figures in out/demo/coupled_bar.png and out/demo/kalthoff/figure_*.png;"

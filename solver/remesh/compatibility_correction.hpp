@@ -17,7 +17,12 @@
 // With `hold_coupled_rotations` the coupled DEs' rotations are prescribed too (kept as
 // transferred): the targets U_c = u_FE(X*) − θ × d are built with the transferred θ, so a
 // rotation the solve changed afterwards would move X* off the face by Δθ × d (1.5–2 µm on
-// the Kalthoff case, where the targets are a few µm from the transferred state).
+// the Kalthoff case, where the targets are a few µm from the transferred state). With
+// `pin_arm` they are solved for instead and the translations follow them, U = U_c − Δθ × d,
+// which keeps X* on the face exactly and, relaxed, balances the moment of the beams about
+// X* (held, it was not: the coupled DEs then spun up about their points after the event).
+// The solved unknowns q map to dof changes through a sparse T (Δ = T q + ΔU_p), and the
+// system is Tᵀ K T q = Tᵀ f.
 //
 // Movable DEs tied to nothing prescribed (a sphere without beams, a cluster bonded only to
 // itself) have no equilibrium to keep: a relative diagonal shift of 1e-10 on K_rr gives
