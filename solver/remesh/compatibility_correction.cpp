@@ -183,11 +183,16 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
     }
   }
   out.solved = true;
-  // The prescribed part last: the targets themselves (plus d × Δθ when pinned, added above
+  // The prescribed part last: the targets themselves, plus d × Δθ when pinned (added above
   // onto the transferred values, which the targets replace here).
   for (std::size_t k2 = 0; k2 < in.coupled.size(); ++k2) {
     if (!prescribed[k2]) continue;
     const Index p = in.coupled[k2];
+    if (arm_of[sz(p)] < 0) {
+      displacement.row(p) = in.target_displacement.row(static_cast<Index>(k2));
+      velocity.row(p) = in.target_velocity.row(static_cast<Index>(k2));
+      continue;
+    }
     for (int a = 0; a < 3; ++a) {
       displacement(p, a) += du_p[6 * p + a];
       velocity(p, a) += dv_p[6 * p + a];
