@@ -974,7 +974,6 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
     all.pairs.row(static_cast<Index>(b)) << pairs[b][0], pairs[b][1];
   all.broken = std::move(broken);
 
-  // The rows of the coupling before the event, by DE (old DEs keep their indices).
   // The rows of the coupling before the event, by the DEs' indices in the new arrays.
   std::vector<std::pair<Index, Vec3>> old_rows;
   for (const CouplingPoint& cp : coupling_.interface().points)
@@ -985,8 +984,8 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   // the accelerations of the trimmed mesh alone (right for an FE part on its own), which
   // on the interface nodes lack both the removed elements' and the coupling's forces: the
   // rows still met before the event then missed by 0.3–1 m/s on the Kalthoff case at
-  // 16.5 m/s, and the first coupled step took that out as an impulse on the DEs.
-  // Remove the replaced elements, then install the new DE model and its coupling.
+  // 16.5 m/s, and the first coupled step took that out as an impulse on the DEs. Remove
+  // the replaced elements, then install the new DE model and its coupling.
   const MatX3d v_at_event = fs_.v;
   deactivate_elements(fe_, fs_, new_elements);
   for (Index i = 0; i < fe_.num_nodes(); ++i)
@@ -997,9 +996,10 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   std::vector<Index> junction_beams;
   for (std::size_t k = junction_rest_begin; k < all.rest.size(); ++k)
     junction_beams.push_back(all.rest[k].beam);
+  bool junction_relaxed = false;
   if (c_.remesh.compatibility_correction && coupling_.num_points() > 0) {
     t0 = std::chrono::steady_clock::now();
-    correct_new_des(all, n_keep, junction_beams, old_rows);
+    junction_relaxed = correct_new_des(all, n_keep, junction_beams, old_rows);
     rec.seconds_correction = seconds_since(t0);
   }
   // Without the relaxation, the new end of a junction beam is relaxed at its reference
@@ -1007,7 +1007,7 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   // correction, which holds the old DEs, would otherwise load the junction with its whole
   // change (it raised the junction beams' mean strain 1.5–2× on the Kalthoff case). The
   // relaxation balances the junction beams with the rest instead.
-  if (!junction_beams.empty() && !(c_.remesh.compatibility_correction && c_.remesh.relax_new_des)) {
+  if (!junction_beams.empty() && !junction_relaxed) {
     const ParticleState& ps = de_->particles();
     for (std::size_t k = junction_rest_begin; k < all.rest.size(); ++k) {
       BeamRest& r = all.rest[k];
@@ -1053,7 +1053,7 @@ EventRecord Simulation::substitute(const std::vector<Index>& new_elements,
   return rec;
 }
 
-void Simulation::correct_new_des(const DeArrays& a, Index first_new,
+bool Simulation::correct_new_des(const DeArrays& a, Index first_new,
                                  std::span<const Index> junction_beams,
                                  const std::vector<std::pair<Index, Vec3>>& old_rows) {
   const Index n = a.radius.size();
@@ -1179,7 +1179,7 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
     in.target_displacement.row(static_cast<Index>(k)) = targets[k].first.transpose();
     in.target_velocity.row(static_cast<Index>(k)) = targets[k].second.transpose();
   }
-  if (in.coupled.empty()) return; // no new DE is coupled: nothing to put on a face
+  if (in.coupled.empty()) return false; // no new DE is coupled: nothing to put on a face
   CompatibilityResult r = correct_compatibility(in, u, theta, v, w);
   if (!r.solved) {
     // Pinned DEs bonded to nothing but other pinned ones can turn together about the line
@@ -1210,7 +1210,7 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
   }
   if (!r.solved) {
     log::warn("compatibility correction skipped: ", r.failure);
-    return;
+    return false;
   }
   std::vector<Quat> q(static_cast<std::size_t>(n));
   for (Index p = 0; p < n; ++p)
@@ -1223,6 +1223,7 @@ void Simulation::correct_new_des(const DeArrays& a, Index first_new,
               "solved for like the free ones instead");
   log::info("compatibility correction: ", in.coupled.size(), " coupled DEs moved by up to ",
             r.max_coupled_change, " m, the others by up to ", r.max_change, " m");
+  return relax;
 }
 
 EventRecord Simulation::substitute_now(std::span<const Index> elements, double dt) {

@@ -133,7 +133,8 @@ private:
   // beam, or a coupling row that `old_rows`, the rows before the event, does not have) and
   // the old DEs up to remesh.relax_depth beams from those to the equilibrium of all their
   // beams instead.
-  void correct_new_des(const DeArrays& installed, Index first_new,
+  // Returns whether it relaxed the junction (then its beams need no rebonding).
+  bool correct_new_des(const DeArrays& installed, Index first_new,
                        std::span<const Index> junction_beams,
                        const std::vector<std::pair<Index, Vec3>>& old_rows);
 
