@@ -4,6 +4,7 @@
 #include "shared/util/error.hpp"
 
 #include <Eigen/SparseCholesky>
+#include <algorithm>
 
 namespace fdem {
 
@@ -116,7 +117,17 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
   // correction of round-off size (a state that needs none) from counting as one.
   const double extent =
       (in.reference->colwise().maxCoeff() - in.reference->colwise().minCoeff()).norm();
-  const double scale = std::max(du_p.cwiseAbs().maxCoeff(), 1e-12 * extent);
+  // With the relaxation the solve also moves the DEs by what their own unbalanced forces
+  // ask, |f| / k per dof (a Jacobi estimate): against the prescribed changes alone, a part
+  // whose coupled DEs were already on their targets had its relaxation (19 µm) refused.
+  double relax_scale = 0.0;
+  if (in.relax)
+    for (Index d = 0; d < 6 * n; ++d) {
+      const Index q = r_index[sz(d)];
+      if (q >= 0 && d % 6 < 3 && diag[q] > 0.0)
+        relax_scale = std::max(relax_scale, std::abs(rhs_u[q]) / diag[q]);
+    }
+  const double scale = std::max({du_p.cwiseAbs().maxCoeff(), relax_scale, 1e-12 * extent});
   if (nr > 0) {
     // The shift that pins what nothing prescribed holds (see the header); a dof without any
     // stiffness (a sphere without beams) gets the mean diagonal of its kind.
@@ -164,7 +175,7 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
     if (max_t > 1e3 * scale || max_r * length > 1e3 * scale) {
       out.failure = "the correction ran away (translations up to " + std::to_string(max_t) +
                     " m, rotations up to " + std::to_string(max_r) +
-                    " rad, against prescribed changes up to " + std::to_string(scale) + " m)";
+                    " rad, against expected changes up to " + std::to_string(scale) + " m)";
       return out;
     }
     out.max_change = max_t;

@@ -22,6 +22,7 @@
 #include <cstdlib>
 #include <map>
 #include <numbers>
+#include <numeric>
 #include <set>
 #include <tuple>
 #include <unordered_map>
@@ -1134,6 +1135,46 @@ bool Simulation::correct_new_des(const DeArrays& a, Index first_new,
       if (bc.fix_rotation)
         for (int k = 3; k < 6; ++k) in.held[static_cast<std::size_t>(6 * p + k)] = 1;
     }
+  // A cluster of movable DEs that nothing holds (no coupled DE, no held dof, no beam to a
+  // DE kept as it is: a fragment the crack set free, a sphere without beams) has no
+  // equilibrium to find: it is left as it is. (The linear forces −K U are orthogonal to its
+  // rigid motions, the actual beam forces on a cluster that has turned are not quite, and
+  // the solve ran away on such clusters.)
+  {
+    std::vector<Index> root(static_cast<std::size_t>(n));
+    std::iota(root.begin(), root.end(), Index{0});
+    const auto find = [&](Index x) {
+      while (root[static_cast<std::size_t>(x)] != x)
+        x = root[static_cast<std::size_t>(x)] =
+            root[static_cast<std::size_t>(root[static_cast<std::size_t>(x)])];
+      return x;
+    };
+    std::vector<std::uint8_t> held_by(static_cast<std::size_t>(n), 0);
+    for (const CouplingPoint& cp : coupling_.interface().points)
+      held_by[static_cast<std::size_t>(cp.particle)] = 1;
+    for (Index p = 0; p < n; ++p)
+      for (int k = 0; k < 6; ++k)
+        if (in.held[static_cast<std::size_t>(6 * p + k)]) held_by[static_cast<std::size_t>(p)] = 1;
+    for (Index b = 0; b < beams.size(); ++b) {
+      if (beams.broken[static_cast<std::size_t>(b)]) continue;
+      const Index i = beams.pairs(b, 0), j = beams.pairs(b, 1);
+      const bool mi = in.movable[static_cast<std::size_t>(i)],
+                 mj = in.movable[static_cast<std::size_t>(j)];
+      if (mi && mj)
+        root[static_cast<std::size_t>(find(i))] = find(j);
+      else if (mi)
+        held_by[static_cast<std::size_t>(i)] = 1;
+      else if (mj)
+        held_by[static_cast<std::size_t>(j)] = 1;
+    }
+    std::vector<std::uint8_t> anchored(static_cast<std::size_t>(n), 0);
+    for (Index p = 0; p < n; ++p)
+      if (in.movable[static_cast<std::size_t>(p)] && held_by[static_cast<std::size_t>(p)])
+        anchored[static_cast<std::size_t>(find(p))] = 1;
+    for (Index p = 0; p < n; ++p)
+      if (in.movable[static_cast<std::size_t>(p)] && !anchored[static_cast<std::size_t>(find(p))])
+        in.movable[static_cast<std::size_t>(p)] = 0;
+  }
   // Each coupled DE is pinned at its row's point: its translation puts the point on the FE
   // field and its rotation is solved for, so that with the relaxation the moment of its
   // beams about the point is balanced too. Kept at the transferred rotation (as before),

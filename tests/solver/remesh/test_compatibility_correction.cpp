@@ -344,3 +344,28 @@ TEST(CompatibilityCorrection, PinnedPairBondedOnlyToEachOtherIsAMechanism) {
   ASSERT_TRUE(correct_compatibility(s.in, s.u, s.theta, s.v, s.w).solved);
   EXPECT_EQ(s.theta.row(0), Vec3(2e-4, -1e-4, 3e-4).transpose());
 }
+
+// The runaway guard measures the relaxation by what the DEs' own unbalanced forces ask
+// (|f| / k), not only by the prescribed changes: with every coupled DE already on its
+// target the relaxation of a noisy state is a correction like any other (it was refused:
+// 19 µm against prescribed changes of zero on the Kalthoff case packed per region).
+TEST(CompatibilityCorrection, RelaxWithTheTargetsAlreadyMetIsNoRunaway) {
+  const double r = 1e-3;
+  const Lattice l = lattice(6, 4, 4, r);
+  Transferred s = setup(l, r);
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  for (Index p = 0; p < l.x.rows(); ++p)
+    if (s.in.movable[static_cast<std::size_t>(p)])
+      for (int a = 0; a < 3; ++a) s.u(p, a) += 2e-6 * jitter(rng);
+  for (std::size_t c = 0; c < s.in.coupled.size(); ++c)
+    s.in.target_displacement.row(static_cast<Index>(c)) = s.u.row(s.in.coupled[c]);
+  s.in.relax = true;
+  const MatX3d before = s.u;
+  const CompatibilityResult res = correct_compatibility(s.in, s.u, s.theta, s.v, s.w);
+  ASSERT_TRUE(res.solved) << res.failure;
+  EXPECT_EQ(res.max_coupled_change, 0.0);
+  EXPECT_GT(res.max_change, 1e-7); // the free DEs did move to their equilibrium
+  EXPECT_LT(res.max_change, 1e-5);
+  EXPECT_GT((s.u - before).cwiseAbs().maxCoeff(), 1e-7);
+}
