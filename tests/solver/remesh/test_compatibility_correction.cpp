@@ -107,6 +107,16 @@ Eigen::VectorXd stacked(const MatX3d& u, const MatX3d& theta) {
   return x;
 }
 
+// Noise of up to `amplitude` metres on the translations of the movable DEs: a non-affine
+// transferred state, so the free DEs carry net forces.
+void shake_movable(Transferred& s, double amplitude, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  for (Index p = 0; p < s.u.rows(); ++p)
+    if (s.in.movable[static_cast<std::size_t>(p)])
+      for (int a = 0; a < 3; ++a) s.u(p, a) += amplitude * jitter(rng);
+}
+
 } // namespace
 
 TEST(CompatibilityCorrection, CoupledDesReachTheirTargetsAndTheOthersKeepTheirForces) {
@@ -220,13 +230,7 @@ TEST(CompatibilityCorrection, RelaxBringsTheFreeDesToEquilibrium) {
   const double r = 1e-3;
   const Lattice l = lattice(6, 4, 4, r);
   Transferred s = setup(l, r);
-  // A non-affine transferred state: the uniform strain plus noise on the translations, so
-  // the free DEs carry net forces.
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
-  for (Index p = 0; p < l.x.rows(); ++p)
-    if (s.in.movable[static_cast<std::size_t>(p)])
-      for (int a = 0; a < 3; ++a) s.u(p, a) += 2e-7 * jitter(rng);
+  shake_movable(s, 2e-7, 3);
   const Eigen::SparseMatrix<double> k =
       assemble_beam_tangent(l.x, l.identity, l.beams.pairs, l.beams.stiffness, l.beams.ends);
   const Eigen::VectorXd f_before = k * stacked(s.u, s.theta);
@@ -260,9 +264,7 @@ TEST(CompatibilityCorrection, PinnedCoupledDesBalanceTheMomentAboutTheirPoints) 
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> jitter(-1.0, 1.0);
   Transferred base = setup(l, r);
-  for (Index p = 0; p < l.x.rows(); ++p)
-    if (base.in.movable[static_cast<std::size_t>(p)])
-      for (int a = 0; a < 3; ++a) base.u(p, a) += 2e-7 * jitter(rng);
+  shake_movable(base, 2e-7, 5);
   base.in.relax = true;
   MatX3d arms(static_cast<Index>(base.in.coupled.size()), 3);
   for (Index c = 0; c < arms.rows(); ++c)
@@ -353,11 +355,7 @@ TEST(CompatibilityCorrection, RelaxWithTheTargetsAlreadyMetIsNoRunaway) {
   const double r = 1e-3;
   const Lattice l = lattice(6, 4, 4, r);
   Transferred s = setup(l, r);
-  std::mt19937 rng(9);
-  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
-  for (Index p = 0; p < l.x.rows(); ++p)
-    if (s.in.movable[static_cast<std::size_t>(p)])
-      for (int a = 0; a < 3; ++a) s.u(p, a) += 2e-6 * jitter(rng);
+  shake_movable(s, 2e-6, 9);
   for (std::size_t c = 0; c < s.in.coupled.size(); ++c)
     s.in.target_displacement.row(static_cast<Index>(c)) = s.u.row(s.in.coupled[c]);
   s.in.relax = true;
