@@ -1102,19 +1102,6 @@ bool Simulation::correct_new_des(const DeArrays& a, Index first_new,
       }
       in.movable = std::move(grown);
     }
-    // Balanced are the forces the beams exert, junction beams (whose rest state is not the
-    // reference) included; contacts are left out (the tangent has no contact stiffness: a
-    // DE held by contacts alone would have nothing to balance them with).
-    in.residual_force = Eigen::VectorXd::Zero(6 * n);
-    for (Index b = 0; b < beams.size(); ++b) {
-      if (beams.broken[static_cast<std::size_t>(b)]) continue;
-      const BeamResponse r = de_->beam_response(b);
-      const Index i = beams.pairs(b, 0), j = beams.pairs(b, 1);
-      in.residual_force.segment<3>(6 * i) += r.force_i;
-      in.residual_force.segment<3>(6 * j) -= r.force_i;
-      in.residual_force.segment<3>(6 * i + 3) += r.torque_i;
-      in.residual_force.segment<3>(6 * j + 3) += r.torque_j;
-    }
   } else {
     // Without the relaxation the junction beams keep their bonding state and take no part
     // (flagged broken in a copy).
@@ -1175,6 +1162,24 @@ bool Simulation::correct_new_des(const DeArrays& a, Index first_new,
       if (in.movable[static_cast<std::size_t>(p)] && !anchored[static_cast<std::size_t>(find(p))])
         in.movable[static_cast<std::size_t>(p)] = 0;
   }
+  // Balanced are the forces the beams exert, junction beams (whose rest state is not the
+  // reference) included; contacts are left out (the tangent has no contact stiffness: a
+  // DE held by contacts alone would have nothing to balance them with). Only beams with a
+  // movable end load a solved dof.
+  if (relax) {
+    in.residual_force = Eigen::VectorXd::Zero(6 * n);
+    for (Index b = 0; b < beams.size(); ++b) {
+      const Index i = beams.pairs(b, 0), j = beams.pairs(b, 1);
+      if (beams.broken[static_cast<std::size_t>(b)] ||
+          !(in.movable[static_cast<std::size_t>(i)] || in.movable[static_cast<std::size_t>(j)]))
+        continue;
+      const BeamResponse r = de_->beam_response(b);
+      in.residual_force.segment<3>(6 * i) += r.force_i;
+      in.residual_force.segment<3>(6 * j) -= r.force_i;
+      in.residual_force.segment<3>(6 * i + 3) += r.torque_i;
+      in.residual_force.segment<3>(6 * j + 3) += r.torque_j;
+    }
+  }
   // Each coupled DE is pinned at its row's point: its translation puts the point on the FE
   // field and its rotation is solved for, so that with the relaxation the moment of its
   // beams about the point is balanced too. Kept at the transferred rotation (as before),
@@ -1187,7 +1192,7 @@ bool Simulation::correct_new_des(const DeArrays& a, Index first_new,
   // the new tip region broke 183 beams by 30 µs where the fully DEM plate breaks 35, and
   // 41 % more beams in all. Relaxed statically at the event: 96 and 2,467 (fully DEM
   // 2,161), largest energy jump 0.46 % (1.22 %).
-  in.relax = c_.remesh.relax_new_des;
+  in.relax = relax;
   std::vector<std::pair<Vec3, Vec3>> targets;
   std::vector<Vec3> arms;
   for (const CouplingPoint& cp : coupling_.interface().points) {
