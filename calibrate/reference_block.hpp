@@ -6,6 +6,7 @@
 // (size, seed, absolute radius) only changes a statistically equivalent packing.
 
 #include "shared/io/calibration_cache.hpp"
+#include "shared/io/calibration_recipes.hpp"
 #include "shared/io/packing.hpp"
 
 #include <cstdint>
@@ -15,13 +16,7 @@
 
 namespace fdem::calibration {
 
-// The built-in recipes, all with coordination target 6.2 and the current cooker version:
-// "default" (uniform radii ±25 %, coordination counted over all spheres), "bulk" (the same,
-// counted over the bulk: coordination scope "bulk", blocks need some 700 spheres at least at
-// aspect 2), "narrow" (uniform ±10 %, all), "lognormal" (log-normal, 25 % coefficient of
-// variation, all). InputError naming the known ones.
-CalibrationRecipe recipe_by_name(const std::string& name);
-std::vector<std::string> recipe_names();
+// The packing recipes (recipe_by_name, recipe_names) live in shared/io/calibration_recipes.hpp.
 
 struct BlockOptions {
   Index particles = 10'000;  // aimed at; the cooker's count is within a few % of it

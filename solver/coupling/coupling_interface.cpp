@@ -29,15 +29,10 @@ FaceProjection project(const VolumeMesh& mesh, const std::array<Index, 4>& nodes
   return project_onto_t3(c, p);
 }
 
-} // namespace
-
-CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
-                                          std::span<const Index> de_elements,
-                                          std::span<const std::uint8_t> element_active,
-                                          const MatX3d& de_reference,
-                                          const Eigen::VectorXd& de_radius,
-                                          std::span<const std::uint8_t> on_boundary,
-                                          bool check_unmatched, std::span<const Index> de_element) {
+void check_interface_input(const VolumeMesh& mesh, std::span<const std::uint8_t> element_active,
+                           const MatX3d& de_reference, const Eigen::VectorXd& de_radius,
+                           std::span<const std::uint8_t> on_boundary,
+                           std::span<const Index> de_element) {
   const Index n = de_reference.rows();
   if (de_radius.size() != n || static_cast<Index>(on_boundary.size()) != n)
     throw_input("coupling interface: ", n, " DE centres but ", de_radius.size(), " radii and ",
@@ -52,55 +47,60 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
     if (e >= mesh.num_elements())
       throw_input("coupling interface: a DE is held by element ", e, " (allowed -1 to ",
                   mesh.num_elements() - 1, ")");
-  const std::vector<SubsetFace> faces = subset_boundary_faces(mesh, adjacency, de_elements);
-  const int npf = nodes_per_face(mesh.type);
+}
 
+// The boundary faces of the DE region, with an R-tree of their bounding boxes.
+struct RegionFaces {
   struct Face {
     std::array<Index, 4> nodes;
-    bool coupling;
+    bool coupling; // shared with an active FE element
     SubsetFace where;
     Index hits = 0;
   };
-  std::vector<Face> region;
-  region.reserve(faces.size());
-  std::vector<Item> items;
-  items.reserve(faces.size());
-  CouplingInterface out;
-  for (const SubsetFace& f : faces) {
-    const bool coupling =
-        f.outside_element >= 0 && element_active[static_cast<std::size_t>(f.outside_element)];
-    region.push_back({element_face(mesh, f.element, f.local_face), coupling, f, 0});
-    out.coupling_faces += coupling ? 1 : 0;
-    Point3 lo = Point3::Constant(std::numeric_limits<double>::infinity());
-    Point3 hi = -lo;
-    for (int a = 0; a < npf; ++a) {
-      const Point3 x = mesh.nodes.row(region.back().nodes[a]).transpose();
-      lo = lo.cwiseMin(x);
-      hi = hi.cwiseMax(x);
-    }
-    items.emplace_back(BBox(BPoint(lo.x(), lo.y(), lo.z()), BPoint(hi.x(), hi.y(), hi.z())),
-                       region.size() - 1);
-  }
-  const bgi::rtree<Item, bgi::rstar<16>> tree(items.begin(), items.end());
+  std::vector<Face> faces;
+  bgi::rtree<Item, bgi::rstar<16>> tree;
+  Index coupling_faces = 0;
 
-  std::vector<Item> hits;
-  for (Index p = 0; p < n; ++p) {
-    if (!on_boundary[static_cast<std::size_t>(p)]) continue;
-    ++out.boundary_particles;
-    const Point3 x = de_reference.row(p).transpose();
-    const double reach = 2.0 * de_radius[p];
+  RegionFaces(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+              std::span<const Index> de_elements, std::span<const std::uint8_t> element_active) {
+    const std::vector<SubsetFace> subset = subset_boundary_faces(mesh, adjacency, de_elements);
+    const int npf = nodes_per_face(mesh.type);
+    faces.reserve(subset.size());
+    std::vector<Item> items;
+    items.reserve(subset.size());
+    for (const SubsetFace& f : subset) {
+      const bool coupling =
+          f.outside_element >= 0 && element_active[static_cast<std::size_t>(f.outside_element)];
+      faces.push_back({element_face(mesh, f.element, f.local_face), coupling, f, 0});
+      coupling_faces += coupling ? 1 : 0;
+      Point3 lo = Point3::Constant(std::numeric_limits<double>::infinity());
+      Point3 hi = -lo;
+      for (int a = 0; a < npf; ++a) {
+        const Point3 x = mesh.nodes.row(faces.back().nodes[a]).transpose();
+        lo = lo.cwiseMin(x);
+        hi = hi.cwiseMax(x);
+      }
+      items.emplace_back(BBox(BPoint(lo.x(), lo.y(), lo.z()), BPoint(hi.x(), hi.y(), hi.z())),
+                         faces.size() - 1);
+    }
+    tree = bgi::rtree<Item, bgi::rstar<16>>(items.begin(), items.end());
+  }
+
+  // The nearest face within `reach` of x that touches `holder` (any when −1), or
+  // faces.size(); its projection in `best_projection`.
+  std::size_t nearest(const VolumeMesh& mesh, const Point3& x, double reach, Index holder,
+                      std::vector<Item>& hits, FaceProjection& best_projection) const {
+    const int npf = nodes_per_face(mesh.type);
     hits.clear();
     tree.query(bgi::intersects(BBox(BPoint(x.x() - reach, x.y() - reach, x.z() - reach),
                                     BPoint(x.x() + reach, x.y() + reach, x.z() + reach))),
                std::back_inserter(hits));
     double best = std::numeric_limits<double>::infinity();
     std::size_t best_face = 0;
-    FaceProjection best_projection;
     // Ties (a DE facing an edge between two faces) go to the lower face index, so the
     // result does not depend on the R-tree's internal order.
     std::sort(hits.begin(), hits.end(),
               [](const Item& a, const Item& b) { return a.second < b.second; });
-    const Index holder = de_element.empty() ? -1 : de_element[static_cast<std::size_t>(p)];
     auto touches_holder = [&](const Face& f) {
       if (holder < 0) return true;
       for (int a = 0; a < npf; ++a)
@@ -108,7 +108,7 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
       return false;
     };
     for (const Item& h : hits) {
-      const Face& f = region[h.second];
+      const Face& f = faces[h.second];
       if (!touches_holder(f)) continue;
       const FaceProjection pr = project(mesh, f.nodes, npf, x);
       if (pr.distance < best) {
@@ -117,29 +117,61 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
         best_projection = pr;
       }
     }
-    if (!(best <= reach)) {
+    return best <= reach ? best_face : faces.size();
+  }
+};
+
+CouplingPoint coupling_point(Index p, const RegionFaces::Face& f, int npf,
+                             const FaceProjection& pr) {
+  CouplingPoint cp;
+  cp.particle = p;
+  cp.de_element = f.where.element;
+  cp.local_face = f.where.local_face;
+  cp.fe_element = f.where.outside_element;
+  cp.num_nodes = npf;
+  for (int a = 0; a < npf; ++a) {
+    cp.nodes[static_cast<std::size_t>(a)] = f.nodes[static_cast<std::size_t>(a)];
+    cp.shape[static_cast<std::size_t>(a)] = pr.shape[static_cast<std::size_t>(a)];
+  }
+  cp.point = pr.point;
+  cp.face_point = pr.point;
+  cp.distance = pr.distance;
+  return cp;
+}
+
+} // namespace
+
+CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+                                          std::span<const Index> de_elements,
+                                          std::span<const std::uint8_t> element_active,
+                                          const MatX3d& de_reference,
+                                          const Eigen::VectorXd& de_radius,
+                                          std::span<const std::uint8_t> on_boundary,
+                                          bool check_unmatched, std::span<const Index> de_element) {
+  check_interface_input(mesh, element_active, de_reference, de_radius, on_boundary, de_element);
+  const Index n = de_reference.rows();
+  const int npf = nodes_per_face(mesh.type);
+  RegionFaces region(mesh, adjacency, de_elements, element_active);
+  CouplingInterface out;
+  out.coupling_faces = region.coupling_faces;
+  std::vector<Item> hits;
+  for (Index p = 0; p < n; ++p) {
+    if (!on_boundary[static_cast<std::size_t>(p)]) continue;
+    ++out.boundary_particles;
+    const Index holder = de_element.empty() ? -1 : de_element[static_cast<std::size_t>(p)];
+    FaceProjection pr;
+    const std::size_t k = region.nearest(mesh, de_reference.row(p).transpose(),
+                                         2.0 * de_radius[p], holder, hits, pr);
+    if (k == region.faces.size()) {
       ++out.unmatched_particles;
       continue;
     }
-    Face& f = region[best_face];
+    RegionFaces::Face& f = region.faces[k];
     if (!f.coupling) continue;
     ++f.hits;
-    CouplingPoint cp;
-    cp.particle = p;
-    cp.de_element = f.where.element;
-    cp.local_face = f.where.local_face;
-    cp.fe_element = f.where.outside_element;
-    cp.num_nodes = npf;
-    for (int a = 0; a < npf; ++a) {
-      cp.nodes[static_cast<std::size_t>(a)] = f.nodes[static_cast<std::size_t>(a)];
-      cp.shape[static_cast<std::size_t>(a)] = best_projection.shape[static_cast<std::size_t>(a)];
-    }
-    cp.point = best_projection.point;
-    cp.face_point = best_projection.point;
-    cp.distance = best_projection.distance;
-    out.points.push_back(cp);
+    out.points.push_back(coupling_point(p, f, npf, pr));
   }
-  for (const Face& f : region)
+  for (const RegionFaces::Face& f : region.faces)
     if (f.coupling && f.hits == 0) ++out.coupling_faces_without_point;
 
   if (out.coupling_faces > 0 && out.points.empty())

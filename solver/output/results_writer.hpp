@@ -1,5 +1,5 @@
 #pragma once
-// The solver's results (DESIGN.md §3): `<out>/results.h5`, `<out>/results.xdmf`
+// The solver's results: `<out>/results.h5`, `<out>/results.xdmf`
 // (ParaView opens the whole run: FE part, DE part and beams, broken flags, over
 // time) and `<out>/summary.json`.
 //
@@ -12,7 +12,7 @@
 // before finish() leaves the previous complete results intact (and its own .partial,
 // for inspection, removed by the next writer opened on the directory).
 //
-// Layout of results.h5 (in addition to DESIGN.md §3's table):
+// Layout of results.h5 (docs/results_format.md has the full table):
 //   attributes on /:            version, config (resolved case file, YAML text), seed,
 //                               format = "fdem solver results", format_version = 1
 //   /history/...                every dataset present, 0-length when no row was added;
@@ -28,6 +28,7 @@
 // Objects carry no HDF5 time stamps, so identical runs give byte-identical files.
 #include "shared/geometry/types.hpp"
 #include "shared/mesh/volume_mesh.hpp"
+#include "solver/remesh/event_record.hpp"
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -82,20 +83,7 @@ struct HistoryRow {
   std::vector<std::pair<std::string, std::vector<double>>> series;
 };
 
-// One substitution event (issue 8); timings in seconds.
-struct EventRecord {
-  double time = 0.0;
-  Index elements_removed = 0;
-  Index des_added = 0;
-  Index beams_added = 0;
-  double seconds_packing = 0.0;
-  double seconds_transfer = 0.0;
-  double seconds_correction = 0.0;
-  double seconds_factorisation = 0.0;
-  double energy_jump = 0.0; // relative change of the total energy across the event
-};
-
-// summary.json: DESIGN.md §3's keys plus anything the run adds. Values are
+// summary.json: the run's counts, energies, step sizes and wall times (docs/results_format.md). Values are
 // written as JSON numbers, strings, arrays of numbers or nested objects of numbers.
 struct Summary {
   std::vector<std::pair<std::string, double>> numbers;             // "n_fe_initial": 5600

@@ -292,16 +292,142 @@ std::vector<Index> SubstitutionCriterion::elements_meeting(const FemModel& model
   return out;
 }
 
-std::vector<RegionPlan> select_regions(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
-                                       std::span<const Index> seeds,
-                                       std::span<const std::uint8_t> element_active,
-                                       std::span<const Index> element_region,
-                                       const SelectionRule& rule) {
+namespace {
+
+std::size_t sz(Index i) {
+  return static_cast<std::size_t>(i);
+}
+
+// The state of a selection while it grows: the new elements and the merged regions.
+struct Selection {
+  const VolumeMesh& mesh;
+  const FaceAdjacency& adjacency;
+  std::span<const std::uint8_t> element_active;
+  std::span<const Index> element_region;
+  Index ne, num_regions;
+  int npe, fpe;
+  std::vector<std::uint8_t> selected, merged, node_mark;
+  std::vector<Index> united; // U, ascending
+
+  bool in_union(Index e) const {
+    const Index r = element_region[sz(e)];
+    return selected[sz(e)] || (r >= 0 && merged[sz(r)]);
+  }
+  const Index* conn() const { return mesh.elements.data(); }
+  void mark_nodes(const std::vector<Index>& nodes) {
+    std::fill(node_mark.begin(), node_mark.end(), 0);
+    for (const Index v : nodes) node_mark[sz(v)] = 1;
+  }
+  // Regions touching the selection at a node join it; then U is listed.
+  void join_touching_regions();
+  // The new elements alone made packable (step 3b); false when nothing is left to add.
+  bool grow_new_part(const BoundaryShell& part);
+  // The star of every non-manifold node of U filled with what is available there (step 3).
+  void fill_stars(const BoundaryShell& shell);
+  std::vector<RegionPlan> plans() const;
+};
+
+void Selection::join_touching_regions() {
+  std::fill(node_mark.begin(), node_mark.end(), 0);
+  for (Index e = 0; e < ne; ++e)
+    if (selected[sz(e)])
+      for (int a = 0; a < npe; ++a) node_mark[sz(conn()[e * npe + a])] = 1;
+  for (Index e = 0; e < ne; ++e) {
+    const Index r = element_region[sz(e)];
+    if (r < 0 || merged[sz(r)]) continue;
+    for (int a = 0; a < npe; ++a)
+      if (node_mark[sz(conn()[e * npe + a])]) {
+        merged[sz(r)] = 1;
+        break;
+      }
+  }
+  united.clear();
+  for (Index e = 0; e < ne; ++e)
+    if (in_union(e)) united.push_back(e);
+}
+
+bool Selection::grow_new_part(const BoundaryShell& part) {
+  // The active elements along a non-manifold edge (two of its nodes) first, so that an
+  // edge contact does not pull in the stars of both its end nodes; the whole star of a
+  // node where that adds nothing (a contact at a single corner).
+  mark_nodes(part.nonmanifold_nodes);
+  bool grew = false;
+  for (int need = 2; need >= 1 && !grew; --need)
+    for (Index e = 0; e < ne; ++e) {
+      if (selected[sz(e)] || !element_active[sz(e)]) continue;
+      int marked = 0;
+      for (int a = 0; a < npe; ++a) marked += node_mark[sz(conn()[e * npe + a])];
+      if (marked >= need) {
+        selected[sz(e)] = 1;
+        grew = true;
+      }
+    }
+  return grew;
+}
+
+void Selection::fill_stars(const BoundaryShell& shell) {
+  mark_nodes(shell.nonmanifold_nodes);
+  bool grew = false;
+  for (Index e = 0; e < ne; ++e) {
+    if (in_union(e)) continue;
+    bool at_bad_node = false;
+    for (int a = 0; a < npe && !at_bad_node; ++a) at_bad_node = node_mark[sz(conn()[e * npe + a])];
+    if (!at_bad_node) continue;
+    if (element_active[sz(e)]) {
+      selected[sz(e)] = 1;
+      grew = true;
+    } else if (const Index r = element_region[sz(e)]; r >= 0) {
+      merged[sz(r)] = 1;
+      grew = true;
+    }
+  }
+  if (!grew)
+    throw_runtime("substitution selection: the region's boundary is not a 2-manifold at node ",
+                  shell.nonmanifold_nodes.front(),
+                  " and no active FE element or DE region there is left to add (removed "
+                  "elements without a region, or a mesh that is not manifold at that node)");
+}
+
+// Face-connected components of U (all elements of one DE region are one piece), one plan
+// each, in ascending order of its smallest new element.
+std::vector<RegionPlan> Selection::plans() const {
+  UnionFind components(ne);
+  std::vector<Index> region_first(sz(num_regions), -1);
+  for (const Index e : united) {
+    for (int f = 0; f < fpe; ++f) {
+      const Index n = adjacency.across(e, f);
+      if (n >= 0 && in_union(n)) components.unite(e, n);
+    }
+    if (const Index r = element_region[sz(e)]; r >= 0) {
+      if (region_first[sz(r)] < 0) region_first[sz(r)] = e;
+      components.unite(e, region_first[sz(r)]);
+    }
+  }
+  std::vector<Index> plan_of(sz(ne), -1); // by component root
+  std::vector<RegionPlan> out;
+  for (const Index e : united) {
+    if (!selected[sz(e)]) continue;
+    Index& p = plan_of[sz(components.find(e))];
+    if (p < 0) {
+      p = static_cast<Index>(out.size());
+      out.emplace_back();
+    }
+    out[sz(p)].new_elements.push_back(e);
+  }
+  for (Index r = 0; r < num_regions; ++r) {
+    if (!merged[sz(r)] || region_first[sz(r)] < 0) continue;
+    const Index p = plan_of[sz(components.find(region_first[sz(r)]))];
+    if (p >= 0) out[sz(p)].merged_regions.push_back(r);
+  }
+  return out;
+}
+
+// InputError for inputs that do not fit the mesh; the number of DE regions.
+Index check_selection_input(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+                            std::span<const std::uint8_t> element_active,
+                            std::span<const Index> element_region, const SelectionRule& rule) {
   const Index ne = mesh.num_elements();
-  const Index nn = mesh.num_nodes();
-  const int npe = nodes_per_element(mesh.type);
   const int fpe = faces_per_element(mesh.type);
-  const auto sz = [](Index i) { return static_cast<std::size_t>(i); };
   if (element_active.size() != sz(ne) || element_region.size() != sz(ne))
     throw_input("substitution selection: ", element_active.size(), " activity flags and ",
                 element_region.size(), " region ids for a mesh of ", ne,
@@ -319,143 +445,77 @@ std::vector<RegionPlan> select_regions(const VolumeMesh& mesh, const FaceAdjacen
                   " (allowed: region -1 for active elements)");
     num_regions = std::max(num_regions, r + 1);
   }
+  return num_regions;
+}
 
-  std::vector<std::uint8_t> selected(sz(ne), 0);
+// Step 1: the seeds, grown by rule.grow_layers layers of active face neighbours. False when
+// there are no seeds.
+bool seed_and_grow(Selection& s, std::span<const Index> seeds, int grow_layers) {
   std::vector<Index> frontier;
   for (const Index e : seeds) {
-    if (e < 0 || e >= ne)
+    if (e < 0 || e >= s.ne)
       throw_input("substitution selection: seed element ", e, " does not exist (allowed 0 to ",
-                  ne - 1, ")");
-    if (!element_active[sz(e)])
+                  s.ne - 1, ")");
+    if (!s.element_active[sz(e)])
       throw_input("substitution selection: seed element ", e,
                   " is not an active finite element (allowed: active FE elements)");
-    if (!selected[sz(e)]) frontier.push_back(e);
-    selected[sz(e)] = 1;
+    if (!s.selected[sz(e)]) frontier.push_back(e);
+    s.selected[sz(e)] = 1;
   }
-  if (frontier.empty()) return {};
-
+  if (frontier.empty()) return false;
   std::vector<Index> next;
-  for (int layer = 0; layer < rule.grow_layers && !frontier.empty(); ++layer) {
+  for (int layer = 0; layer < grow_layers && !frontier.empty(); ++layer) {
     next.clear();
     for (const Index e : frontier)
-      for (int f = 0; f < fpe; ++f) {
-        const Index n = adjacency.across(e, f);
-        if (n < 0 || !element_active[sz(n)] || selected[sz(n)]) continue;
-        selected[sz(n)] = 1;
+      for (int f = 0; f < s.fpe; ++f) {
+        const Index n = s.adjacency.across(e, f);
+        if (n < 0 || !s.element_active[sz(n)] || s.selected[sz(n)]) continue;
+        s.selected[sz(n)] = 1;
         next.push_back(n);
       }
     frontier.swap(next);
   }
+  return true;
+}
 
-  const Index* conn = mesh.elements.data();
-  std::vector<std::uint8_t> merged(sz(num_regions), 0);
-  std::vector<std::uint8_t> node_mark(sz(nn), 0);
-  std::vector<Index> united; // U, ascending
-  const auto in_union = [&](Index e) {
-    const Index r = element_region[sz(e)];
-    return selected[sz(e)] || (r >= 0 && merged[sz(r)]);
-  };
+} // namespace
+
+std::vector<RegionPlan> select_regions(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+                                       std::span<const Index> seeds,
+                                       std::span<const std::uint8_t> element_active,
+                                       std::span<const Index> element_region,
+                                       const SelectionRule& rule) {
+  const Index num_regions =
+      check_selection_input(mesh, adjacency, element_active, element_region, rule);
+  const Index ne = mesh.num_elements();
+  Selection s{mesh,
+              adjacency,
+              element_active,
+              element_region,
+              ne,
+              num_regions,
+              nodes_per_element(mesh.type),
+              faces_per_element(mesh.type),
+              std::vector<std::uint8_t>(sz(ne), 0),
+              std::vector<std::uint8_t>(sz(num_regions), 0),
+              std::vector<std::uint8_t>(sz(mesh.num_nodes()), 0),
+              {}};
+  if (!seed_and_grow(s, seeds, rule.grow_layers)) return {};
   for (;;) {
-    // Regions touching the selection at a node join it.
-    std::fill(node_mark.begin(), node_mark.end(), 0);
-    for (Index e = 0; e < ne; ++e)
-      if (selected[sz(e)])
-        for (int a = 0; a < npe; ++a) node_mark[sz(conn[e * npe + a])] = 1;
-    for (Index e = 0; e < ne; ++e) {
-      const Index r = element_region[sz(e)];
-      if (r < 0 || merged[sz(r)]) continue;
-      for (int a = 0; a < npe; ++a)
-        if (node_mark[sz(conn[e * npe + a])]) {
-          merged[sz(r)] = 1;
-          break;
-        }
-    }
-
-    united.clear();
-    for (Index e = 0; e < ne; ++e)
-      if (in_union(e)) united.push_back(e);
-    const BoundaryShell shell = extract_boundary_shell(mesh, adjacency, united);
+    s.join_touching_regions();
+    const BoundaryShell shell = extract_boundary_shell(mesh, adjacency, s.united);
     if (shell.manifold()) {
       if (!rule.new_part_manifold) break;
       std::vector<Index> fresh;
       for (Index e = 0; e < ne; ++e)
-        if (selected[sz(e)]) fresh.push_back(e);
+        if (s.selected[sz(e)]) fresh.push_back(e);
       const BoundaryShell part = extract_boundary_shell(mesh, adjacency, fresh);
-      if (part.manifold()) break;
-      // The active elements along a non-manifold edge (two of its nodes) first, so that an
-      // edge contact does not pull in the stars of both its end nodes; the whole star of a
-      // node where that adds nothing (a contact at a single corner).
-      std::fill(node_mark.begin(), node_mark.end(), 0);
-      for (const Index v : part.nonmanifold_nodes) node_mark[sz(v)] = 1;
-      bool grew = false;
-      for (int need = 2; need >= 1 && !grew; --need)
-        for (Index e = 0; e < ne; ++e) {
-          if (selected[sz(e)] || !element_active[sz(e)]) continue;
-          int marked = 0;
-          for (int a = 0; a < npe; ++a) marked += node_mark[sz(conn[e * npe + a])];
-          if (marked >= need) {
-            selected[sz(e)] = 1;
-            grew = true;
-          }
-        }
-      if (!grew) break;
+      if (part.manifold() || !s.grow_new_part(part)) break;
       continue;
     }
-
-    // Fill the star of every non-manifold node with what is available there.
-    std::fill(node_mark.begin(), node_mark.end(), 0);
-    for (const Index v : shell.nonmanifold_nodes) node_mark[sz(v)] = 1;
-    bool grew = false;
-    for (Index e = 0; e < ne; ++e) {
-      if (in_union(e)) continue;
-      bool at_bad_node = false;
-      for (int a = 0; a < npe && !at_bad_node; ++a) at_bad_node = node_mark[sz(conn[e * npe + a])];
-      if (!at_bad_node) continue;
-      if (element_active[sz(e)]) {
-        selected[sz(e)] = 1;
-        grew = true;
-      } else if (const Index r = element_region[sz(e)]; r >= 0) {
-        merged[sz(r)] = 1;
-        grew = true;
-      }
-    }
-    if (!grew)
-      throw_runtime("substitution selection: the region's boundary is not a 2-manifold at node ",
-                    shell.nonmanifold_nodes.front(),
-                    " and no active FE element or DE region there is left to add (removed "
-                    "elements without a region, or a mesh that is not manifold at that node)");
+    s.fill_stars(shell);
   }
-
-  // Face-connected components of U; all elements of one DE region are one piece.
-  UnionFind components(ne);
-  std::vector<Index> region_first(sz(num_regions), -1);
-  for (const Index e : united) {
-    for (int f = 0; f < fpe; ++f) {
-      const Index n = adjacency.across(e, f);
-      if (n >= 0 && in_union(n)) components.unite(e, n);
-    }
-    if (const Index r = element_region[sz(e)]; r >= 0) {
-      if (region_first[sz(r)] < 0) region_first[sz(r)] = e;
-      components.unite(e, region_first[sz(r)]);
-    }
-  }
-  std::vector<Index> plan_of(sz(ne), -1); // by component root
-  std::vector<RegionPlan> plans;
-  for (const Index e : united) {
-    if (!selected[sz(e)]) continue;
-    Index& p = plan_of[sz(components.find(e))];
-    if (p < 0) {
-      p = static_cast<Index>(plans.size());
-      plans.emplace_back();
-    }
-    plans[sz(p)].new_elements.push_back(e);
-  }
-  for (Index r = 0; r < num_regions; ++r) {
-    if (!merged[sz(r)] || region_first[sz(r)] < 0) continue;
-    const Index p = plan_of[sz(components.find(region_first[sz(r)]))];
-    if (p >= 0) plans[sz(p)].merged_regions.push_back(r);
-  }
-  return plans;
+  return s.plans();
 }
 
 } // namespace fdem

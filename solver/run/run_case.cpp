@@ -4,6 +4,7 @@
 #include "shared/util/error.hpp"
 #include "shared/util/log.hpp"
 #include "shared/util/progress.hpp"
+#include "shared/util/scoped_timer.hpp"
 #include "shared/util/threads.hpp"
 #include "shared/util/version.hpp"
 #include "solver/fem/element_quality.hpp"
@@ -14,7 +15,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -24,10 +24,6 @@ namespace fdem {
 namespace {
 
 namespace fs = std::filesystem;
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 } // namespace
 
@@ -116,218 +112,249 @@ struct Diverged : RuntimeError {
   using RuntimeError::RuntimeError;
 };
 
-} // namespace
-
-RunSummary run_case(const RunOptions& options) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  std::optional<Checkpoint> ck;
+// The case to run: from the case file and overrides, or from a checkpoint.
+struct RunInput {
+  std::optional<Checkpoint> checkpoint;
   CaseFile c;
   std::string resolved;
   fs::path case_dir;
+};
+
+RunInput read_input(const RunOptions& options) {
+  RunInput in;
   if (options.resume) {
     const fs::path from =
         options.resume_from.empty() ? checkpoint_path(options.output) : options.resume_from;
-    ck = read_checkpoint(from);
-    c = parse_case_text<CaseFile>(ck->header.config, from.string() + ":/config");
-    resolved = ck->header.config;
-    case_dir = ck->header.case_dir;
-    log::info("resuming from ", from.string(), " at t = ", ck->header.time, " s (step ",
-              ck->header.step, ")");
+    in.checkpoint = read_checkpoint(from);
+    in.c = parse_case_text<CaseFile>(in.checkpoint->header.config, from.string() + ":/config");
+    in.resolved = in.checkpoint->header.config;
+    in.case_dir = in.checkpoint->header.case_dir;
+    log::info("resuming from ", from.string(), " at t = ", in.checkpoint->header.time, " s (step ",
+              in.checkpoint->header.step, ")");
   } else {
-    c = parse_case_file<CaseFile>(options.case_file, options.overrides);
-    resolved = to_yaml(c);
-    case_dir = fs::absolute(options.case_file.has_parent_path() ? options.case_file.parent_path()
-                                                                : fs::path("."));
+    in.c = parse_case_file<CaseFile>(options.case_file, options.overrides);
+    in.resolved = to_yaml(in.c);
+    in.case_dir = fs::absolute(options.case_file.has_parent_path() ? options.case_file.parent_path()
+                                                                   : fs::path("."));
   }
-  for (const auto& line : echo_lines(c)) log::info(line);
-  Simulation sim(std::move(c), case_dir);
-  const CaseFile& cf = sim.config();
-  const Index n_fe_initial = sim.fe().num_elements();
+  return in;
+}
 
-  const Index work_per_step =
-      (sim.de() ? sim.de()->num_beams() + sim.de()->num_particles() : 0) + 8 * sim.fe_active();
-  const int threads = threads_for(std::max<Index>(work_per_step, cf.remesh.enabled ? 200000 : 0),
-                                  options.threads > 0 ? options.threads : -idle_cores());
-  omp_set_num_threads(threads);
-  log::info("threads: ", threads, options.threads > 0 ? "" : " (automatic)");
+// The time loop over one Simulation: steps, divergence checks, outputs, events, the
+// last good state kept in memory and the checkpoints.
+class TimeLoop {
+public:
+  TimeLoop(const RunOptions& options, Simulation& sim, std::string resolved, fs::path case_dir)
+      : options_(options), sim_(sim), cf_(sim.config()), resolved_(std::move(resolved)),
+        case_dir_(std::move(case_dir)) {}
 
-  const double end_time = cf.time.end_time;
-  const Index frames = cf.output.frames;
-  if (options.checkpoint_every < 0 || !std::isfinite(options.checkpoint_every))
-    throw_input("--checkpoint-every: ", options.checkpoint_every, " s (allowed >= 0, 0 for none)");
-  LoopState ls;
+  // A new run (no checkpoint) or a resumed one; then the loop to the end time.
+  void open(std::optional<Checkpoint>& ck);
+  void run();
+  RunSummary finish(Index n_fe_initial, int threads, const ScopedTimer& wall);
 
+private:
+  StateArchive snapshot() const;
+  CheckpointHeader header() const;
+  [[noreturn]] void diverge(const std::string& why);
+  void check_energy();
+  void outputs(bool last);
+  void events();
+
+  const RunOptions& options_;
+  Simulation& sim_;
+  const CaseFile& cf_;
+  std::string resolved_;
+  fs::path case_dir_;
+  LoopState ls_;
+  std::optional<ResultsWriter> writer_;
+  StateArchive last_good_;
+  CheckpointHeader last_good_header_;
+  double snapshot_seconds_ = 0.0, checkpoint_seconds_ = 0.0, loop_seconds_ = 0.0;
+};
+
+void TimeLoop::open(std::optional<Checkpoint>& ck) {
+  const double end_time = cf_.time.end_time;
+  if (options_.checkpoint_every < 0 || !std::isfinite(options_.checkpoint_every))
+    throw_input("--checkpoint-every: ", options_.checkpoint_every, " s (allowed >= 0, 0 for none)");
   ResultsMeta meta;
   meta.version = version();
-  meta.config = resolved;
-  meta.seed = static_cast<std::uint64_t>(cf.de.seed);
-  std::optional<ResultsWriter> writer;
+  meta.config = resolved_;
+  meta.seed = static_cast<std::uint64_t>(cf_.de.seed);
   if (ck) {
-    sim.restore_state(ck->state);
-    ls.restore(ck->state);
+    sim_.restore_state(ck->state);
+    ls_.restore(ck->state);
     // A resumed run keeps the interval it was started with unless told otherwise.
-    if (options.checkpoint_every > 0) {
-      ls.checkpoint_every = options.checkpoint_every;
-      ls.next_checkpoint = sim.time() + ls.checkpoint_every;
+    if (options_.checkpoint_every > 0) {
+      ls_.checkpoint_every = options_.checkpoint_every;
+      ls_.next_checkpoint = sim_.time() + ls_.checkpoint_every;
     }
-    writer.emplace(options.output, meta, ck->state, "run/writer/", *ck->file, "/frames");
+    writer_.emplace(options_.output, meta, ck->state, "run/writer/", *ck->file, "/frames");
     ck->file.reset();
   } else {
-    ls.dt = sim.stable_step();
-    if (!std::isfinite(ls.dt) || !(ls.dt > 0))
-      throw_runtime("no stable time step (dt = ", ls.dt, " s)");
-    log::info("dt = ", ls.dt, " s (FE bound ", sim.dt_fe(), " s, DE bound ", sim.dt_de(),
-              " s, safety ", cf.time.safety, ")");
-    const Index estimated_steps = static_cast<Index>(std::ceil(end_time / ls.dt - 1e-9));
-    ls.history_every = cf.output.history_every > 0 ? cf.output.history_every
-                                                   : std::max<Index>(1, estimated_steps / 2000);
-    ls.dt_min = ls.dt;
-    ls.checkpoint_every = options.checkpoint_every;
-    ls.next_checkpoint = ls.checkpoint_every;
-    writer.emplace(options.output, meta);
-    sim.start(ls.dt);
-    writer->add_history(sim.history_row());
-    writer->add_frame(sim.frame());
-    ls.initial_energy = sim.budget().total();
+    ls_.dt = sim_.stable_step();
+    if (!std::isfinite(ls_.dt) || !(ls_.dt > 0))
+      throw_runtime("no stable time step (dt = ", ls_.dt, " s)");
+    log::info("dt = ", ls_.dt, " s (FE bound ", sim_.dt_fe(), " s, DE bound ", sim_.dt_de(),
+              " s, safety ", cf_.time.safety, ")");
+    const Index estimated_steps = static_cast<Index>(std::ceil(end_time / ls_.dt - 1e-9));
+    ls_.history_every = cf_.output.history_every > 0 ? cf_.output.history_every
+                                                     : std::max<Index>(1, estimated_steps / 2000);
+    ls_.dt_min = ls_.dt;
+    ls_.checkpoint_every = options_.checkpoint_every;
+    ls_.next_checkpoint = ls_.checkpoint_every;
+    writer_.emplace(options_.output, meta);
+    sim_.start(ls_.dt);
+    writer_->add_history(sim_.history_row());
+    writer_->add_frame(sim_.frame());
+    ls_.initial_energy = sim_.budget().total();
   }
+  last_good_ = snapshot();
+  last_good_header_ = header();
+}
 
-  const auto snapshot = [&] {
-    StateArchive a;
-    sim.save_state(a);
-    ls.save(a);
-    writer->save_progress(a, "run/writer/");
-    return a;
-  };
-  const auto header = [&] {
-    CheckpointHeader h;
-    h.version = version();
-    h.config = resolved;
-    h.case_dir = case_dir.string();
-    h.seed = static_cast<std::uint64_t>(cf.de.seed);
-    h.time = sim.time();
-    h.step = ls.steps;
-    return h;
-  };
+StateArchive TimeLoop::snapshot() const {
+  StateArchive a;
+  sim_.save_state(a);
+  ls_.save(a);
+  writer_->save_progress(a, "run/writer/");
+  return a;
+}
+
+CheckpointHeader TimeLoop::header() const {
+  CheckpointHeader h;
+  h.version = version();
+  h.config = resolved_;
+  h.case_dir = case_dir_.string();
+  h.seed = static_cast<std::uint64_t>(cf_.de.seed);
+  h.time = sim_.time();
+  h.step = ls_.steps;
+  return h;
+}
+
+void TimeLoop::diverge(const std::string& why) {
+  const fs::path file = options_.output / "last_good.h5";
+  std::string saved;
+  try {
+    write_checkpoint(file, last_good_header_, last_good_, *writer_);
+    saved = cat("; the last good state (t = ", last_good_header_.time, " s, step ",
+                last_good_header_.step, ") is in ", file.string(), " (solver resume ",
+                options_.output.string(), " --checkpoint ", file.string(), ")");
+  } catch (const std::exception& e) {
+    saved = cat("; the last good state could not be saved: ", e.what());
+  }
+  throw Diverged(cat("divergence at step ", ls_.steps, ", t = ", sim_.time(), " s: ", why,
+                     worst_places(sim_), saved));
+}
+
+void TimeLoop::check_energy() {
+  const EnergyBudget b = sim_.budget();
+  if (!std::isfinite(b.kinetic) || !std::isfinite(b.elastic) || !std::isfinite(b.external))
+    diverge(cat("the energy is not finite (kinetic ", b.kinetic, " J, elastic ", b.elastic, " J)"));
+  // A stable run holds at most what went in; the first steps after a start are skipped
+  // because the FE's books lag one step behind its motion.
+  const double input = std::abs(ls_.initial_energy) + std::abs(b.external) + std::abs(b.coupling);
+  if (ls_.since_start > 10 && b.total() > 10.0 * input && b.total() > 0.0)
+    diverge(cat("the energy grew to ", b.total(), " J, more than 10 times the ", input,
+                " J that went in"));
+  if (ls_.steps % 50 == 0 && sim_.fe_active() > 0) {
+    const WorstElement we = worst_element(sim_.fe(), sim_.fe_state());
+    if (we.element >= 0 && !(we.jacobian_ratio > 0.0))
+      diverge(cat("element ", we.element, " is inverted (det J ratio ", we.jacobian_ratio, ")"));
+  }
+}
+
+void TimeLoop::outputs(bool last) {
+  const double end_time = cf_.time.end_time;
+  const Index frames = cf_.output.frames;
+  if (ls_.steps % ls_.history_every == 0 || last) {
+    writer_->add_history(sim_.history_row());
+    const EnergyBudget b = sim_.budget();
+    ls_.energy_scale = std::max({ls_.energy_scale, b.total(), std::abs(b.external)});
+    ls_.worst_residual = std::max(ls_.worst_residual, std::abs(b.residual));
+  }
+  if (frames > 0 && (last || sim_.time() >= end_time * static_cast<double>(ls_.next_frame) /
+                                                static_cast<double>(frames))) {
+    writer_->add_frame(sim_.frame());
+    ++ls_.next_frame;
+  }
+}
+
+void TimeLoop::events() {
+  if (!cf_.remesh.enabled || ls_.steps % cf_.remesh.check_every != 0) return;
+  const std::vector<EventRecord> records = sim_.remesh_if_needed(ls_.dt);
+  for (const EventRecord& e : records) writer_->add_event(e);
+  if (records.empty()) return;
+  // The new DEs set the stable step from now on (sec. 2.1's variable step).
+  const double dt_new = sim_.stable_step();
+  if (dt_new < ls_.dt) {
+    log::info("dt = ", dt_new, " s from t = ", sim_.time(), " s");
+    ls_.dt = dt_new;
+    ls_.dt_min = std::min(ls_.dt_min, ls_.dt);
+    sim_.start(ls_.dt);
+  }
+  ls_.since_start = 0;
+}
+
+void TimeLoop::run() {
+  const double end_time = cf_.time.end_time;
   // The last good state, kept in memory for a post-mortem checkpoint if the run diverges:
   // every 100 steps at most, and no more often than keeps its cost within 1 % of the loop
-  // (a snapshot of a 94k-DE model took 0.54 s against 0.076 s a step: 7 % at every 100).
+  // (docs/reliability.md).
   constexpr Index snapshot_every = 100;
   constexpr double snapshot_budget = 0.01;
-  StateArchive last_good = snapshot();
-  CheckpointHeader last_good_header = header();
-  const auto diverge = [&](const std::string& why) {
-    const fs::path file = options.output / "last_good.h5";
-    std::string saved;
-    try {
-      write_checkpoint(file, last_good_header, last_good, *writer);
-      saved = cat("; the last good state (t = ", last_good_header.time, " s, step ",
-                  last_good_header.step, ") is in ", file.string(), " (solver resume ",
-                  options.output.string(), " --checkpoint ", file.string(), ")");
-    } catch (const std::exception& e) {
-      saved = cat("; the last good state could not be saved: ", e.what());
-    }
-    throw Diverged(cat("divergence at step ", ls.steps, ", t = ", sim.time(), " s: ", why,
-                       worst_places(sim), saved));
-  };
-
-  double snapshot_seconds = 0.0, checkpoint_seconds = 0.0;
-  const auto loop0 = std::chrono::steady_clock::now();
+  const ScopedTimer loop;
   Progress bar("solve", 1000);
-  bar.update(static_cast<std::int64_t>(1000.0 * sim.time() / end_time));
-  while (sim.time() < end_time * (1.0 - 1e-12)) {
-    const double h = std::min(ls.dt, end_time - sim.time());
+  bar.update(static_cast<std::int64_t>(1000.0 * sim_.time() / end_time));
+  while (sim_.time() < end_time * (1.0 - 1e-12)) {
+    const double h = std::min(ls_.dt, end_time - sim_.time());
     try {
-      sim.step(h);
+      sim_.step(h);
     } catch (const Diverged&) {
       throw;
     } catch (const RuntimeError& e) {
       diverge(e.what()); // the DE model's own stability check
     }
-    ++ls.steps;
-    ++ls.since_start;
-    {
-      const EnergyBudget b = sim.budget();
-      if (!std::isfinite(b.kinetic) || !std::isfinite(b.elastic) || !std::isfinite(b.external))
-        diverge(
-            cat("the energy is not finite (kinetic ", b.kinetic, " J, elastic ", b.elastic, " J)"));
-      // A stable run holds at most what went in; the first steps after a start are
-      // skipped because the FE's books lag one step behind its motion.
-      const double input =
-          std::abs(ls.initial_energy) + std::abs(b.external) + std::abs(b.coupling);
-      if (ls.since_start > 10 && b.total() > 10.0 * input && b.total() > 0.0)
-        diverge(cat("the energy grew to ", b.total(), " J, more than 10 times the ", input,
-                    " J that went in"));
-      if (ls.steps % 50 == 0 && sim.fe_active() > 0) {
-        const WorstElement we = worst_element(sim.fe(), sim.fe_state());
-        if (we.element >= 0 && !(we.jacobian_ratio > 0.0))
-          diverge(
-              cat("element ", we.element, " is inverted (det J ratio ", we.jacobian_ratio, ")"));
-      }
-    }
-    const bool last = sim.time() >= end_time * (1.0 - 1e-12);
-    if (ls.steps % ls.history_every == 0 || last) {
-      writer->add_history(sim.history_row());
-      const EnergyBudget b = sim.budget();
-      ls.energy_scale = std::max({ls.energy_scale, b.total(), std::abs(b.external)});
-      ls.worst_residual = std::max(ls.worst_residual, std::abs(b.residual));
-    }
-    if (frames > 0 && (last || sim.time() >= end_time * static_cast<double>(ls.next_frame) /
-                                                 static_cast<double>(frames))) {
-      writer->add_frame(sim.frame());
-      ++ls.next_frame;
-    }
+    ++ls_.steps;
+    ++ls_.since_start;
+    check_energy();
+    const bool last = sim_.time() >= end_time * (1.0 - 1e-12);
+    outputs(last);
     // Events after the outputs: a row or frame then shows a consistent state (the FE's
     // energies are those of its last step until the next one).
-    if (cf.remesh.enabled && ls.steps % cf.remesh.check_every == 0) {
-      const std::vector<EventRecord> events = sim.remesh_if_needed(ls.dt);
-      for (const EventRecord& e : events) writer->add_event(e);
-      if (!events.empty()) {
-        // The new DEs set the stable step from now on (sec. 2.1's variable step).
-        const double dt_new = sim.stable_step();
-        if (dt_new < ls.dt) {
-          log::info("dt = ", dt_new, " s from t = ", sim.time(), " s");
-          ls.dt = dt_new;
-          ls.dt_min = std::min(ls.dt_min, ls.dt);
-          sim.start(ls.dt);
-        }
-        ls.since_start = 0;
-      }
+    events();
+    if (ls_.steps - last_good_header_.step >= snapshot_every &&
+        snapshot_seconds_ <= snapshot_budget * loop.seconds()) {
+      ScopedTimer t(snapshot_seconds_);
+      last_good_ = snapshot();
+      last_good_header_ = header();
     }
-    if (ls.steps - last_good_header.step >= snapshot_every &&
-        snapshot_seconds <= snapshot_budget * seconds_since(loop0)) {
-      const auto t0 = std::chrono::steady_clock::now();
-      last_good = snapshot();
-      last_good_header = header();
-      snapshot_seconds += seconds_since(t0);
+    if (ls_.checkpoint_every > 0 && (sim_.time() >= ls_.next_checkpoint || last)) {
+      ScopedTimer t(checkpoint_seconds_);
+      while (ls_.next_checkpoint <= sim_.time()) ls_.next_checkpoint += ls_.checkpoint_every;
+      write_checkpoint(checkpoint_path(options_.output), header(), snapshot(), *writer_);
     }
-    if (ls.checkpoint_every > 0 && (sim.time() >= ls.next_checkpoint || last)) {
-      const auto t0 = std::chrono::steady_clock::now();
-      while (ls.next_checkpoint <= sim.time()) ls.next_checkpoint += ls.checkpoint_every;
-      write_checkpoint(checkpoint_path(options.output), header(), snapshot(), *writer);
-      checkpoint_seconds += seconds_since(t0);
-    }
-    bar.update(static_cast<std::int64_t>(1000.0 * sim.time() / end_time));
+    bar.update(static_cast<std::int64_t>(1000.0 * sim_.time() / end_time));
   }
   bar.finish();
-  const Index steps = ls.steps;
-  const double dt_min = ls.dt_min;
-  const double energy_scale = ls.energy_scale, worst_residual = ls.worst_residual;
-  const double loop_seconds = seconds_since(loop0);
+  loop_seconds_ = loop.seconds();
+}
 
+RunSummary TimeLoop::finish(Index n_fe_initial, int threads, const ScopedTimer& wall) {
   RunSummary out;
-  out.steps = steps;
-  out.dt = dt_min;
-  out.energy_balance_error = energy_scale > 0 ? worst_residual / energy_scale : 0.0;
-  out.n_fe = sim.fe_active();
-  out.n_de = sim.de() ? sim.de()->num_particles() : 0;
-  out.n_beams = sim.de() ? sim.de()->num_beams() : 0;
-  out.n_beams_broken = sim.de() ? sim.de()->num_broken_beams() : 0;
-  out.n_events = sim.num_events();
-  out.worst_energy_jump = sim.worst_energy_jump();
-  out.wall_seconds = seconds_since(wall0);
+  out.steps = ls_.steps;
+  out.dt = ls_.dt_min;
+  out.energy_balance_error = ls_.energy_scale > 0 ? ls_.worst_residual / ls_.energy_scale : 0.0;
+  out.n_fe = sim_.fe_active();
+  out.n_de = sim_.de() ? sim_.de()->num_particles() : 0;
+  out.n_beams = sim_.de() ? sim_.de()->num_beams() : 0;
+  out.n_beams_broken = sim_.de() ? sim_.de()->num_broken_beams() : 0;
+  out.n_events = sim_.num_events();
+  out.worst_energy_jump = sim_.worst_energy_jump();
+  out.wall_seconds = wall.seconds();
 
   Summary sm;
-  sm.strings.emplace_back("title", cf.title);
+  sm.strings.emplace_back("title", cf_.title);
   sm.strings.emplace_back("version", version());
   sm.numbers = {{"n_fe_initial", static_cast<double>(n_fe_initial)},
                 {"n_fe_final", static_cast<double>(out.n_fe)},
@@ -335,28 +362,49 @@ RunSummary run_case(const RunOptions& options) {
                 {"n_beams", static_cast<double>(out.n_beams)},
                 {"n_beams_broken", static_cast<double>(out.n_beams_broken)},
                 {"n_substitutions", static_cast<double>(out.n_events)},
-                {"n_coupled_des", static_cast<double>(sim.coupling().num_points())},
+                {"n_coupled_des", static_cast<double>(sim_.coupling().num_points())},
                 {"energy_balance_error", out.energy_balance_error},
                 {"max_energy_jump", out.worst_energy_jump},
-                {"steps", static_cast<double>(steps)},
-                {"dt", dt_min},
-                {"dt_fe", sim.dt_fe()},
-                {"dt_de", sim.dt_de()},
+                {"steps", static_cast<double>(out.steps)},
+                {"dt", out.dt},
+                {"dt_fe", sim_.dt_fe()},
+                {"dt_de", sim_.dt_de()},
                 {"threads", static_cast<double>(threads)},
-                {"seed", static_cast<double>(cf.de.seed)}};
-  sm.arrays.emplace_back("substitution_times", sim.event_times());
+                {"seed", static_cast<double>(cf_.de.seed)}};
+  sm.arrays.emplace_back("substitution_times", sim_.event_times());
   sm.objects.emplace_back("wall_time_s", std::vector<std::pair<std::string, double>>{
                                              {"total", out.wall_seconds},
-                                             {"packing", sim.pack_seconds()},
-                                             {"coupling_setup", sim.coupling_seconds()},
-                                             {"time_loop", loop_seconds},
-                                             {"last_good_snapshots", snapshot_seconds},
-                                             {"checkpoints", checkpoint_seconds}});
-  writer->finish(sm);
-  log::info("done: ", steps, " steps in ", loop_seconds, " s (", out.wall_seconds, " s in all), ",
-            out.n_events, " substitutions; energy balance error ", out.energy_balance_error,
-            "; results in ", options.output.string());
+                                             {"packing", sim_.pack_seconds()},
+                                             {"coupling_setup", sim_.coupling_seconds()},
+                                             {"time_loop", loop_seconds_},
+                                             {"last_good_snapshots", snapshot_seconds_},
+                                             {"checkpoints", checkpoint_seconds_}});
+  writer_->finish(sm);
+  log::info("done: ", out.steps, " steps in ", loop_seconds_, " s (", out.wall_seconds,
+            " s in all), ", out.n_events, " substitutions; energy balance error ",
+            out.energy_balance_error, "; results in ", options_.output.string());
   return out;
+}
+
+} // namespace
+
+RunSummary run_case(const RunOptions& options) {
+  const ScopedTimer wall;
+  RunInput in = read_input(options);
+  for (const auto& line : echo_lines(in.c)) log::info(line);
+  Simulation sim(std::move(in.c), in.case_dir);
+  const CaseFile& cf = sim.config();
+  const Index n_fe_initial = sim.fe().num_elements();
+  const Index work_per_step =
+      (sim.de() ? sim.de()->num_beams() + sim.de()->num_particles() : 0) + 8 * sim.fe_active();
+  const int threads = threads_for(std::max<Index>(work_per_step, cf.remesh.enabled ? 200000 : 0),
+                                  options.threads > 0 ? options.threads : -idle_cores());
+  omp_set_num_threads(threads);
+  log::info("threads: ", threads, options.threads > 0 ? "" : " (automatic)");
+  TimeLoop loop(options, sim, std::move(in.resolved), in.case_dir);
+  loop.open(in.checkpoint);
+  loop.run();
+  return loop.finish(n_fe_initial, threads, wall);
 }
 
 } // namespace fdem

@@ -1,1 +1,1 @@
-fdem_add_test(test_remesh SOURCES test_field_transfer.cpp test_de_interpolation.cpp test_substitution.cpp test_compatibility_correction.cpp test_region_packing.cpp test_packing_template.cpp DEPS fdem_remesh fdem_io)
+fdem_add_test(test_remesh SOURCES test_field_transfer.cpp test_de_interpolation.cpp test_substitution.cpp test_compatibility_correction.cpp test_region_packing.cpp test_packing_template.cpp test_event_stages.cpp DEPS fdem_remesh fdem_io)

@@ -2,7 +2,7 @@
 // momentum across an event, a substitution inside a uniformly moving body changes
 // nothing, both coalescence modes on a two-event case, and the reduced notched plate
 // (data/cases/small/02_notched_plate.yaml) reaches its expected outcome.
-#include "calibrate/reference_block.hpp"
+#include "shared/io/calibration_recipes.hpp"
 #include "shared/config/parameters.hpp"
 #include "shared/io/calibration_cache.hpp"
 #include "shared/io/h5.hpp"

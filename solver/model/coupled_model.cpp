@@ -1,0 +1,274 @@
+#include "solver/model/coupled_model.hpp"
+
+#include "shared/util/error.hpp"
+#include "shared/util/log.hpp"
+#include "shared/util/scoped_timer.hpp"
+#include "solver/common/state_archive.hpp"
+#include "solver/fem/central_difference.hpp"
+#include "solver/fem/deactivation.hpp"
+#include "solver/fem/fem_checkpoint.hpp"
+#include "solver/remesh/field_transfer.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <numbers>
+
+namespace fdem {
+
+namespace {
+
+Index count_active(const FemState& s) {
+  return static_cast<Index>(std::count(s.element_active.begin(), s.element_active.end(), 1));
+}
+
+} // namespace
+
+CoupledModel::CoupledModel(FemModel fe, DemParameters de_parameters,
+                           DeConditionFactory de_conditions, CouplingSettings coupling)
+    : fe_(std::move(fe)), de_params_(std::move(de_parameters)),
+      de_conditions_(std::move(de_conditions)), coupling_settings_(coupling) {
+  fs_ = make_state(fe_);
+  adjacency_ = build_face_adjacency(fe_.mesh);
+  element_region_.assign(static_cast<std::size_t>(fe_.num_elements()), -1);
+  fe_active_ = count_active(fs_);
+}
+
+CoupledModel::~CoupledModel() = default;
+
+double CoupledModel::dt_fe() const {
+  return fe_active_ > 0 ? critical_time_step(fe_, fs_) : std::numeric_limits<double>::infinity();
+}
+
+double CoupledModel::dt_de() const {
+  return de_ ? de_->critical_time_step() : std::numeric_limits<double>::infinity();
+}
+
+void CoupledModel::start(double dt) {
+  if (coupled()) start_coupled(fe_, fs_, *de_, coupling_, dt, work_);
+  if (de_) de_->prepare();
+}
+
+void CoupledModel::step(double dt) {
+  if (coupled())
+    coupled_step(fe_, fs_, *de_, coupling_, dt, dt, work_);
+  else if (de_)
+    de_->step(dt);
+  else
+    fdem::step(fe_, fs_, dt);
+  time_ += dt;
+}
+
+DeSet CoupledModel::de_set() const {
+  DeSet a;
+  if (!de_) return a;
+  const ParticleState& ps = de_->particles();
+  a.reference = ps.reference;
+  a.position = ps.position;
+  a.velocity = ps.velocity;
+  a.angular_velocity = ps.angular_velocity;
+  a.radius = ps.radius;
+  a.on_boundary = de_->on_boundary();
+  a.orientation = ps.orientation;
+  a.pairs = de_->beams().pairs;
+  a.broken = de_->beams().broken;
+  a.region = de_region_;
+  a.template_id = de_template_;
+  a.rest = beam_rest_;
+  a.density = ps.mass.array() / (4.0 / 3.0 * std::numbers::pi * ps.radius.array().cube());
+  return a;
+}
+
+double CoupledModel::fe_mechanical_energy() {
+  compute_internal_force(fe_, fs_);
+  double e = 0.0;
+  for (Index i = 0; i < fe_.num_nodes(); ++i)
+    if (fs_.node_active[static_cast<std::size_t>(i)])
+      e += 0.5 * fs_.mass[i] * fs_.v.row(i).squaredNorm() +
+           0.5 * fs_.u.row(i).dot(fs_.f_int.row(i));
+  return e;
+}
+
+EnergyBudget CoupledModel::budget() const {
+  EnergyBudget b;
+  if (fe_active_ > 0 || replacements_ > 0 || !de_) {
+    b.kinetic += fs_.energy.kinetic;
+    b.elastic += fs_.energy.strain;
+    b.external += fs_.energy.external_work - work_.fe;
+    b.residual -= fs_.energy.balance_residual();
+  }
+  b.dissipated = retired_dissipated_;
+  b.external += retired_external_;
+  b.coupling = retired_coupling_ + work_.fe;
+  b.residual += retired_residual_;
+  if (de_) {
+    const DemEnergies& e = de_->energies();
+    b.kinetic += e.kinetic();
+    b.elastic += e.elastic();
+    b.dissipated += e.dissipated();
+    b.external += e.external_work() - e.work_coupling;
+    b.coupling += e.work_coupling;
+    b.residual += de_->energy_balance_residual();
+  }
+  return b;
+}
+
+double CoupledModel::replace(std::span<const Index> removed, std::vector<Index> element_region,
+                             const DeSet& des, bool initial) {
+  if (element_region.size() != element_region_.size())
+    throw_input("model update: a region map of ", element_region.size(), " elements for ",
+                element_region_.size());
+  // The state at tⁿ is (uⁿ, vⁿ): removing elements changes the forces from now on, not the
+  // velocities the nodes have. deactivate_elements puts vⁿ = v^{n−½} + ½Δt aⁿ with the
+  // accelerations of the trimmed mesh alone (right for an FE part on its own), which on
+  // the interface nodes lack both the removed elements' and the coupling's forces; the
+  // first coupled step would take that miss out as an impulse on the DEs
+  // (docs/remeshing.md, "Events start from the state they replace").
+  const MatX3d v_at_event = fs_.v;
+  deactivate_elements(fe_, fs_, removed);
+  for (Index i = 0; i < fe_.num_nodes(); ++i)
+    if (fs_.node_active[static_cast<std::size_t>(i)]) fs_.v.row(i) = v_at_event.row(i);
+  element_region_ = std::move(element_region);
+  const double before = coupling_seconds_;
+  install_de(des);
+  install_coupling(des, /*strict_interface=*/initial);
+  if (!initial) ++replacements_;
+  return coupling_seconds_ - before;
+}
+
+void CoupledModel::set_de_state(const MatX3d& position, const std::vector<Quat>& orientation,
+                                const MatX3d& velocity, const MatX3d& angular_velocity) {
+  de_->set_configuration(position, orientation);
+  de_->set_velocities(velocity, angular_velocity);
+}
+
+void CoupledModel::rebond_beams(std::span<const BeamRest> rests) {
+  for (const BeamRest& r : rests) {
+    de_->rebond_beam(r.beam, r.x_i, r.q_i, r.x_j, r.q_j);
+    const auto it = std::lower_bound(beam_rest_.begin(), beam_rest_.end(), r.beam,
+                                     [](const BeamRest& a, Index b) { return a.beam < b; });
+    if (it != beam_rest_.end() && it->beam == r.beam)
+      *it = r;
+    else
+      beam_rest_.insert(it, r);
+  }
+}
+
+void CoupledModel::use_template_elements(std::span<const Index> element_of_template_de) {
+  template_element_ = element_of_template_de;
+}
+
+void CoupledModel::install_de(const DeSet& a) {
+  // The old model's budget stays in the run's books.
+  if (de_) {
+    const DemEnergies& e = de_->energies();
+    retired_dissipated_ += e.dissipated();
+    retired_external_ += e.external_work() - e.work_coupling;
+    retired_coupling_ += e.work_coupling;
+    retired_residual_ += de_->energy_balance_residual();
+  }
+  de_ = std::make_unique<DemModel>(a.reference, a.radius, a.pairs, de_params_, a.on_boundary);
+  de_->set_densities(a.density);
+  for (const BeamRest& r : a.rest) de_->rebond_beam(r.beam, r.x_i, r.q_i, r.x_j, r.q_j);
+  beam_rest_ = a.rest;
+  for (Index b = 0; b < static_cast<Index>(a.broken.size()); ++b)
+    if (a.broken[static_cast<std::size_t>(b)]) de_->break_beam(b);
+  de_->set_configuration(a.position, a.orientation);
+  de_->set_velocities(a.velocity, a.angular_velocity);
+  de_region_ = a.region;
+  de_template_ = a.template_id;
+  de_template_.resize(a.region.size(), -1);
+  de_bc_index_.clear();
+  for (std::optional<KinematicBC>& bc : de_conditions_(a.reference, a.radius))
+    de_bc_index_.push_back(bc ? de_->add_boundary_condition(std::move(*bc)) : -1);
+}
+
+void CoupledModel::install_coupling(const DeSet& a, bool strict_interface) {
+  fe_active_ = count_active(fs_);
+  coupling_ = LagrangeCoupling();
+  if (fe_active_ == 0) return;
+  ScopedTimer timer(coupling_seconds_);
+  std::vector<Index> de_elements;
+  for (Index e = 0; e < fe_.num_elements(); ++e)
+    if (element_region_[static_cast<std::size_t>(e)] >= 0) de_elements.push_back(e);
+  // The element holding each flagged DE: the template files its DEs by element; others
+  // are located among the DE region's elements.
+  const std::span<const std::uint8_t> flagged = de_->on_boundary();
+  std::vector<Index> holder(flagged.size(), -1);
+  std::unique_ptr<ElementLocator> locator;
+  for (std::size_t p = 0; p < flagged.size(); ++p) {
+    if (!flagged[p]) continue;
+    const Index t = p < a.template_id.size() ? a.template_id[p] : -1;
+    if (t >= 0 && !template_element_.empty()) {
+      holder[p] = template_element_[static_cast<std::size_t>(t)];
+      continue;
+    }
+    if (!locator) locator = std::make_unique<ElementLocator>(fe_.mesh, de_elements);
+    holder[p] = locator->locate(a.reference.row(static_cast<Index>(p)).transpose()).element;
+  }
+  CouplingInterface iface =
+      find_coupling_interface(fe_.mesh, adjacency_, de_elements, fs_.element_active, a.reference,
+                              a.radius, flagged, strict_interface, holder);
+  if (coupling_settings_.point_fraction > 0.0)
+    extrapolate_to_centres(fe_.mesh, iface, a.reference, coupling_settings_.point_fraction);
+  log::info("coupling: ", iface.points.size(), " DEs on ", iface.coupling_faces, " FE faces (",
+            iface.coupling_faces_without_point, " faces without a DE)");
+  coupling_ = LagrangeCoupling(std::move(iface), fe_, fs_, *de_, coupling_settings_.lever_arm);
+}
+
+void CoupledModel::save_state(StateArchive& a) const {
+  const std::string p = "sim/";
+  a.put_scalar(p + "time", time_);
+  fdem::save_state(fs_, a, p + "fe/");
+  a.put(p + "element_region", std::span<const std::int64_t>(element_region_));
+  a.put_scalar(p + "work_fe", work_.fe);
+  const std::vector<double> retired{retired_dissipated_, retired_external_, retired_coupling_,
+                                    retired_residual_};
+  a.put(p + "retired", std::span<const double>(retired));
+  a.put_index(p + "replacements", replacements_);
+  a.put_scalar(p + "coupling_seconds", coupling_seconds_);
+  a.put_index(p + "has_de", de_ ? 1 : 0);
+  if (!de_) return;
+  de_set().save_topology(a, p + "de/");
+  de_->save_state(a, p + "de/model/");
+  a.put_matrix(p + "coupling/lambda", coupling_.multipliers());
+  a.put_matrix(p + "coupling/fe_force", coupling_.fe_force());
+}
+
+void CoupledModel::restore_state(const StateArchive& a) {
+  const std::string p = "sim/";
+  fdem::restore_state(a, p + "fe/", fs_);
+  const std::vector<std::int64_t> regions = a.integers(p + "element_region");
+  if (regions.size() != element_region_.size()) throw_bad_shape(p + "element_region");
+  element_region_.assign(regions.begin(), regions.end());
+  if (a.index(p + "has_de")) {
+    const DeSet d = DeSet::restore_topology(a, p + "de/", de_params_.density);
+    // A different template (another case or version) would bond these DEs to the wrong
+    // spheres at the next event.
+    for (const Index id : d.template_id)
+      if (id < -1 || (id >= 0 && id >= static_cast<Index>(template_element_.size())))
+        throw_input("checkpoint: a DE names template DE ", id, " but this case's template holds ",
+                    template_element_.size(),
+                    " (the checkpoint is from another case or version)");
+    install_de(d);
+    de_->restore_state(a, p + "de/model/");
+    // The coupling is built from the restored masses, as the saved run built it.
+    install_coupling(d, /*strict_interface=*/false);
+    coupling_.restore_last_forces(a.matrix<MatX3d>(p + "coupling/lambda"),
+                                  a.matrix<MatX3d>(p + "coupling/fe_force"));
+  } else if (de_) {
+    throw_input("checkpoint: the case starts with DEs but the checkpoint has none");
+  }
+  fe_active_ = count_active(fs_);
+  time_ = a.scalar(p + "time");
+  work_.fe = a.scalar(p + "work_fe");
+  const std::vector<double> retired = a.doubles(p + "retired");
+  if (retired.size() != 4) throw_bad_shape(p + "retired");
+  retired_dissipated_ = retired[0];
+  retired_external_ = retired[1];
+  retired_coupling_ = retired[2];
+  retired_residual_ = retired[3];
+  replacements_ = a.index(p + "replacements");
+  coupling_seconds_ = a.scalar(p + "coupling_seconds");
+}
+
+} // namespace fdem
