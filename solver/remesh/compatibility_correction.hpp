@@ -64,7 +64,7 @@ struct CompatibilityInput {
   // (coupled) or empty: the largest |U_c − U_c^t| a target may ask. A coupled DE asked more
   // is not prescribed but solved for like the free ones (counted in `left_free`): its FE
   // face and its place in the transferred state then disagree by more than a correction of
-  // small misalignments is for (see Simulation::correct_new_des).
+  // small misalignments is for (solver/remesh/correction.hpp).
   std::vector<double> target_reach;
   // Also bring the solved dofs to the network's equilibrium (K_rr ΔU_r = −(K U^t)_r −
   // K_rc ΔU_c for displacements; velocities as without): the non-affine relaxation of the
