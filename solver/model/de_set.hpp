@@ -2,8 +2,8 @@
 // The DE part of a coupled model as plain data: the per-DE arrays and the beam table with
 // broken flags and rest states. Every remeshing stage hands DEs on as a DeSet; the DE
 // model (solver/dem) is built from one (CoupledModel::replace) and read back into one
-// (CoupledModel::de_set), and checkpoints store one. The list of per-DE fields lives in
-// this type only: resize() and copy_de() are the two places that name them.
+// (CoupledModel::de_set), and checkpoints store one. The per-DE fields are listed once, in
+// resize() and copy_de(), which every selection and combination goes through.
 //
 // DATA LAYOUT. N DEs, M beams; point sets (N, 3) row-major as everywhere (types.hpp).
 // Beam b joins pairs(b, 0) < pairs(b, 1). A beam's rest state is its ends' reference
