@@ -17,7 +17,10 @@ constexpr double kDegenerateRatio = 1e-12;
 
 const double kGauss = 1.0 / std::sqrt(3.0);
 
-// Jacobian determinant of the trilinear H8 map at reference point (ξ, η, ζ).
+// Jacobian determinant of the trilinear H8 map at reference point (ξ, η, ζ). The
+// derivatives are those of solver/fem/shape_functions.hpp, written out here because shared/
+// does not depend on solver/. A packed region's DE density comes from the sum of these
+// (element_volume), so their arithmetic feeds the results.
 double h8_jacobian_det(const VolumeMesh& mesh, Index e, double xi, double eta, double zeta) {
   Mat3 jac = Mat3::Zero(); // jac(i, j) = ∂x_i/∂ξ_j
   for (int a = 0; a < 8; ++a) {

@@ -1,5 +1,7 @@
 #include "solver/coupling/face_projection.hpp"
 
+#include "solver/fem/shape_functions.hpp"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -8,9 +10,6 @@
 namespace fdem {
 
 namespace {
-
-constexpr std::array<double, 4> kXi{-1.0, 1.0, 1.0, -1.0};
-constexpr std::array<double, 4> kEta{-1.0, -1.0, 1.0, 1.0};
 
 struct Q4Surface {
   // x(ξ, η) = c0 + ξ c1 + η c2 + ξη c3
@@ -33,12 +32,6 @@ double closest_on_line(const Vec3& origin, const Vec3& direction, const Point3& 
 }
 
 } // namespace
-
-std::array<double, 4> q4_shape(double xi, double eta) {
-  std::array<double, 4> n{};
-  for (int a = 0; a < 4; ++a) n[a] = 0.25 * (1.0 + kXi[a] * xi) * (1.0 + kEta[a] * eta);
-  return n;
-}
 
 FaceProjection project_onto_q4(const std::array<Point3, 4>& corners, const Point3& p,
                                double tolerance) {
@@ -100,7 +93,7 @@ FaceProjection project_onto_q4(const std::array<Point3, 4>& corners, const Point
   }
   out.inside = within;
   out.local = {xi, eta};
-  out.shape = q4_shape(xi, eta);
+  q4_shape(out.local, out.shape);
   out.point = s.at(xi, eta);
   out.distance = (out.point - p).norm();
   return out;
@@ -136,7 +129,9 @@ FaceProjection project_onto_t3(const std::array<Point3, 3>& c, const Point3& p, 
     l[1] = std::clamp(l[1], 0.0, 1.0 - l[0]);
   }
   out.local = {l[0], l[1]};
-  out.shape = {1.0 - l[0] - l[1], l[0], l[1], 0.0};
+  std::array<double, 3> n;
+  t3_shape(out.local, n);
+  out.shape = {n[0], n[1], n[2], 0.0};
   out.point = c[0] + l[0] * e1 + l[1] * e2;
   out.distance = (out.point - p).norm();
   return out;

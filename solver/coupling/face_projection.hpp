@@ -4,7 +4,8 @@
 // point are the coefficients of the face's nodes in the coupling constraint.
 //
 // Q4: x(ξ, η) = Σ_a N_a(ξ, η) x_a, N_a = ¼ (1 + ξ_a ξ)(1 + η_a η) with the corners in the
-// face's cyclic order at (ξ_a, η_a) = (−1,−1), (1,−1), (1,1), (−1,1). The closest point
+// face's cyclic order at (ξ_a, η_a) = (−1,−1), (1,−1), (1,1), (−1,1) (q4_shape of
+// solver/fem/shape_functions.hpp, as is T3's t3_shape). The closest point
 // minimises |x(ξ, η) − p|² over [−1, 1]²: Newton on the stationarity conditions (full
 // Hessian, including the twist term of a warped face), steps clamped to the square, then
 // the edges if the minimum sits on one. T3: exact, with barycentric coordinates.
@@ -23,8 +24,6 @@ struct FaceProjection {
   // (up to `tolerance` in local coordinates): false when the point was clamped to an edge.
   bool inside = false;
 };
-
-std::array<double, 4> q4_shape(double xi, double eta);
 
 FaceProjection project_onto_q4(const std::array<Point3, 4>& corners, const Point3& p,
                                double tolerance = 1e-9);

@@ -1,6 +1,7 @@
 #include "solver/fem/element_kernels.hpp"
 
 #include "shared/mesh/volume_mesh.hpp"
+#include "solver/fem/shape_functions.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -27,16 +28,16 @@ struct H8Tables {
   std::array<std::array<double, 8>, 8> shape{};                 // [a][g]
   std::array<std::array<std::array<double, 8>, 3>, 8> dshape{}; // [a][k][g]
   H8Tables() {
-    for (int a = 0; a < 8; ++a) {
-      const auto& ra = h8_reference_nodes[a];
-      for (int g = 0; g < 8; ++g) {
-        double p[3];
-        for (int k = 0; k < 3; ++k) p[k] = gauss_coordinate * h8_reference_nodes[g][k];
-        const double l0 = 1.0 + ra[0] * p[0], l1 = 1.0 + ra[1] * p[1], l2 = 1.0 + ra[2] * p[2];
-        shape[a][g] = 0.125 * l0 * l1 * l2;
-        dshape[a][0][g] = 0.125 * ra[0] * l1 * l2;
-        dshape[a][1][g] = 0.125 * l0 * ra[1] * l2;
-        dshape[a][2][g] = 0.125 * l0 * l1 * ra[2];
+    for (int g = 0; g < 8; ++g) {
+      std::array<double, 3> p;
+      for (int k = 0; k < 3; ++k) p[k] = gauss_coordinate * h8_reference_nodes[g][k];
+      std::array<double, 8> n;
+      std::array<std::array<double, 3>, 8> dn;
+      h8_shape(p, n);
+      h8_shape_derivatives(p, dn);
+      for (int a = 0; a < 8; ++a) {
+        shape[a][g] = n[a];
+        for (int k = 0; k < 3; ++k) dshape[a][k][g] = dn[a][k];
       }
     }
   }
@@ -129,7 +130,10 @@ double t4_geometry(const double x[4][3], T4Geometry& geo) {
     for (int k = 0; k < 3; ++k) J[i][k] = x[k + 1][i] - x[0][i];
   double inv[3][3];
   const double det = invert3(J, inv);
-  // ∂N_a/∂x_j = Σ_k ∂N_a/∂ξ_k ∂ξ_k/∂x_j with ∂N_0/∂ξ = (−1,−1,−1), ∂N_a/∂ξ_k = δ_(a−1)k.
+  // ∂N_a/∂x_j = Σ_k ∂N_a/∂ξ_k ∂ξ_k/∂x_j with the constant ∂N_a/∂ξ of t4_shape_derivatives,
+  // ∂N_0/∂ξ = (−1,−1,−1), ∂N_a/∂ξ_k = δ_(a−1)k, contracted by hand: the general sum would add
+  // 0 · ∂ξ_k/∂x_j terms, which turn a −0 into +0 and an infinite entry of a degenerate
+  // element's inverse into NaN.
   for (int j = 0; j < 3; ++j) {
     geo.grad[1][j] = inv[0][j];
     geo.grad[2][j] = inv[1][j];

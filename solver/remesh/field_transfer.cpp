@@ -2,6 +2,7 @@
 
 #include "shared/util/error.hpp"
 #include "solver/coupling/face_projection.hpp"
+#include "solver/fem/shape_functions.hpp"
 
 #include <Eigen/Dense>
 #include <boost/geometry.hpp>
@@ -97,40 +98,6 @@ double box_distance(const BBox& b, const Point3& p) {
 }
 
 } // namespace
-
-std::array<double, 8> shape_functions(ElementType type, const std::array<double, 3>& xi) {
-  std::array<double, 8> n{};
-  if (type == ElementType::H8) {
-    for (int a = 0; a < 8; ++a) {
-      const auto& r = h8_reference_nodes[a];
-      n[a] = 0.125 * (1.0 + r[0] * xi[0]) * (1.0 + r[1] * xi[1]) * (1.0 + r[2] * xi[2]);
-    }
-  } else {
-    n[0] = 1.0 - xi[0] - xi[1] - xi[2];
-    n[1] = xi[0];
-    n[2] = xi[1];
-    n[3] = xi[2];
-  }
-  return n;
-}
-
-std::array<std::array<double, 3>, 8> shape_derivatives(ElementType type,
-                                                       const std::array<double, 3>& xi) {
-  std::array<std::array<double, 3>, 8> d{};
-  if (type == ElementType::H8) {
-    for (int a = 0; a < 8; ++a) {
-      const auto& r = h8_reference_nodes[a];
-      const double l0 = 1.0 + r[0] * xi[0], l1 = 1.0 + r[1] * xi[1], l2 = 1.0 + r[2] * xi[2];
-      d[a] = {0.125 * r[0] * l1 * l2, 0.125 * l0 * r[1] * l2, 0.125 * l0 * l1 * r[2]};
-    }
-  } else {
-    d[0] = {-1.0, -1.0, -1.0};
-    d[1] = {1.0, 0.0, 0.0};
-    d[2] = {0.0, 1.0, 0.0};
-    d[3] = {0.0, 0.0, 1.0};
-  }
-  return d;
-}
 
 Point3 map_to_reference(const VolumeMesh& mesh, Index element, const std::array<double, 3>& xi) {
   const auto n = shape_functions(mesh.type, xi);

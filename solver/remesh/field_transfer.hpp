@@ -31,6 +31,7 @@
 //
 // LOCAL COORDINATES. H8: (ξ, η, ζ) ∈ [−1, 1]³ with the node order of volume_mesh.hpp.
 // T4: (λ₁, λ₂, λ₃), the barycentric coordinates of nodes 1–3; N₀ = 1 − λ₁ − λ₂ − λ₃.
+// The shape functions are those of solver/fem/shape_functions.hpp.
 #include "shared/geometry/types.hpp"
 #include "shared/mesh/volume_mesh.hpp"
 #include "solver/coupling/coupling_interface.hpp"
@@ -50,11 +51,6 @@ struct ElementPoint {
   bool inside = false;   // the point lies in the element (else: its closest point)
   double distance = 0.0; // from the point to the element; 0 when inside
 };
-
-// N_a(ξ) for a = 0..7 (H8) or 0..3 (T4, the rest 0), and ∂N_a/∂ξ_k as dshape[a][k].
-std::array<double, 8> shape_functions(ElementType type, const std::array<double, 3>& xi);
-std::array<std::array<double, 3>, 8> shape_derivatives(ElementType type,
-                                                       const std::array<double, 3>& xi);
 
 // x(ξ) = Σ N_a(ξ) x_a of `element` in the mesh's reference coordinates.
 Point3 map_to_reference(const VolumeMesh& mesh, Index element, const std::array<double, 3>& xi);

@@ -1,5 +1,6 @@
 // Closest points on Q4 and T3 faces (sec. 4.2) against exact answers and brute force.
 #include "solver/coupling/face_projection.hpp"
+#include "solver/fem/shape_functions.hpp"
 
 #include <gtest/gtest.h>
 
@@ -37,7 +38,8 @@ TEST(FaceProjection, WarpedQ4MatchesBruteForce) {
     const int n = 600;
     for (int i = 0; i <= n; ++i)
       for (int j = 0; j <= n; ++j) {
-        const auto s = q4_shape(-1.0 + 2.0 * i / n, -1.0 + 2.0 * j / n);
+        std::array<double, 4> s;
+        q4_shape({-1.0 + 2.0 * i / n, -1.0 + 2.0 * j / n}, s);
         Point3 x = Point3::Zero();
         for (int a = 0; a < 4; ++a) x += s[a] * c[a];
         best = std::min(best, (x - q).norm());

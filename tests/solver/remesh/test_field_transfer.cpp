@@ -10,6 +10,7 @@
 #include "shared/util/error.hpp"
 #include "solver/coupling/face_projection.hpp"
 #include "solver/dem/dem_model.hpp"
+#include "solver/fem/shape_functions.hpp"
 #include "solver/remesh/field_transfer.hpp"
 #include "solver/remesh/region_packing.hpp"
 #include "tests/solver/fem/fem_test_meshes.hpp"
@@ -256,7 +257,9 @@ TEST_P(ElementTypes, CouplingRowsExtrapolatedToTheCentresReadLinearFieldsThere) 
       cp.num_nodes = npf;
       Point3 x = Point3::Zero();
       if (npf == 4) {
-        const auto n = q4_shape(2 * u(rng) - 1, 2 * u(rng) - 1);
+        const double eta = 2 * u(rng) - 1, xi = 2 * u(rng) - 1;
+        std::array<double, 4> n;
+        q4_shape({xi, eta}, n);
         for (int a = 0; a < 4; ++a) x += n[a] * m.mesh.nodes.row(fn[a]).transpose();
       } else {
         double l1 = u(rng), l2 = u(rng);
