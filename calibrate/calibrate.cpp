@@ -9,11 +9,11 @@
 #include "shared/util/error.hpp"
 #include "shared/util/log.hpp"
 #include "shared/util/main_guard.hpp"
+#include "shared/util/scoped_timer.hpp"
 #include "shared/util/version.hpp"
 
 #include <omp.h>
 
-#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <numeric>
@@ -81,10 +81,6 @@ void CalibrateOptions::declare(Section<CalibrateOptions>& s) {
 }
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 void print_entry(std::ostream& out, const CalibrationEntry& e) {
   out << "key:              " << e.key << '\n'
@@ -161,7 +157,7 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
 
   const CalibrationRecipe recipe = recipe_by_name(o.recipe);
   const std::string key = calibration_key(recipe, o.nu_mu, o.E, o.nu);
-  const auto t_start = std::chrono::steady_clock::now();
+  const ScopedTimer total;
 
   if (!o.force) {
     if (const std::optional<CalibrationEntry> e = cache.find(key)) {
@@ -218,9 +214,9 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
 
   std::vector<std::uint64_t> seeds(static_cast<std::size_t>(o.seeds));
   std::iota(seeds.begin(), seeds.end(), static_cast<std::uint64_t>(o.seed));
-  auto t0 = std::chrono::steady_clock::now();
+  const ScopedTimer pack_timer;
   ReferenceEnsemble ensemble = ReferenceEnsemble::pack(recipe, block, test, o.nu_mu, seeds);
-  const double pack_seconds = seconds_since(t0);
+  const double pack_seconds = pack_timer.seconds();
   double cook_seconds = 0.0, assembly_seconds = 0.0;
   Index dropped = 0;
   for (std::size_t k = 0; k < ensemble.size(); ++k) {
@@ -232,20 +228,20 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
             " spheres (mean), ", dropped, " spheres outside the bonded cluster in all; packed in ",
             cook_seconds, " s, assembled in ", assembly_seconds, " s");
 
-  t0 = std::chrono::steady_clock::now();
+  const ScopedTimer scan_timer;
   double scan_seconds = 0.0;
   if (!scan) {
     scan = scan_nu_range(ensemble, scan_options);
-    scan_seconds = seconds_since(t0);
+    scan_seconds = scan_timer.seconds();
     put_range_scan(o.cache, scan_key, *scan);
     log::info("reachable nu range of recipe '", recipe.name, "': ", describe_range(*scan), " (",
               scan_seconds, " s; cached)");
     check_reachable(*scan, o.nu, recipe.name);
   }
 
-  t0 = std::chrono::steady_clock::now();
+  const ScopedTimer fit_timer;
   const FitResult fit = fit_micro_parameters(ensemble, *scan, o.E, o.nu, fit_options);
-  const double fit_seconds = seconds_since(t0);
+  const double fit_seconds = fit_timer.seconds();
   log::info("fit: r_mu = ", fit.r_mu, ", E_mu = ", fit.E_mu, " Pa after ", fit.evaluations,
             " NLopt evaluations (", fit_seconds, " s)");
 
@@ -279,14 +275,14 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
   double strength_seconds = 0.0;
   std::ostringstream strength_text;
   if (o.strength > 0.0) {
-    t0 = std::chrono::steady_clock::now();
+    const ScopedTimer strength_timer;
     BlockOptions sb = block;
     sb.particles = o.strength_particles;
     ReferenceEnsemble weak = ReferenceEnsemble::pack(recipe, sb, test, o.nu_mu, seeds);
     StrengthOptions so;
     so.max_breaks = o.strength_max_breaks;
     const StrengthResult s = fit_failure_strain(weak, fit.E_mu, fit.r_mu, o.strength, so);
-    strength_seconds = seconds_since(t0);
+    strength_seconds = strength_timer.seconds();
     entry.failure_strain = s.failure_strain;
     entry.tensile_strength_target = o.strength;
     strength_text << "failure_strain_blocks: " << weak.size() << " x " << weak.mean_particles()
@@ -303,9 +299,9 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
   cache.put(entry);
   const std::optional<CalibrationEntry> stored = cache.find(key);
   FDEM_ASSERT(stored.has_value());
-  log::info("stored in ", o.cache, " (", seconds_since(t_start), " s in all: packing ",
-            pack_seconds, " s, scan ", scan_seconds, " s, fit ", fit_seconds, " s, failure ",
-            strength_seconds, " s; ", ensemble.solves(), " static solves)");
+  log::info("stored in ", o.cache, " (", total.seconds(), " s in all: packing ", pack_seconds,
+            " s, scan ", scan_seconds, " s, fit ", fit_seconds, " s, failure ", strength_seconds,
+            " s; ", ensemble.solves(), " static solves)");
 
   if (o.json)
     out << to_json(*stored) << '\n';

@@ -3,11 +3,11 @@
 #include "shared/util/error.hpp"
 #include "shared/util/log.hpp"
 #include "shared/util/progress.hpp"
+#include "shared/util/scoped_timer.hpp"
 
 #include <nlopt.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -15,10 +15,6 @@
 namespace fdem::calibration {
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 void mean_and_spread(const std::vector<double>& v, double& mean, double& spread) {
   mean = 0.0;
@@ -35,11 +31,11 @@ make_member(Packing packing, const Box3& box, const TensionTestOptions& test, do
   m->seed = packing.meta.seed;
   m->packing = std::move(packing);
   m->box = box;
-  const auto t0 = std::chrono::steady_clock::now();
+  const ScopedTimer t;
   m->test = std::make_unique<TensionTest>(
       assemble_network_stiffness(m->packing.position, m->packing.radius, m->packing.pairs, nu_mu),
       m->packing.position, m->packing.radius, m->box, test);
-  m->assembly_seconds = seconds_since(t0);
+  m->assembly_seconds = t.seconds();
   return m;
 }
 

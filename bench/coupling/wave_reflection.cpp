@@ -49,6 +49,7 @@
 #include "shared/mesh/generators.hpp"
 #include "shared/util/error.hpp"
 #include "shared/util/log.hpp"
+#include "shared/util/scoped_timer.hpp"
 #include "solver/coupling/coupled_step.hpp"
 #include "solver/fem/central_difference.hpp"
 #include "solver/fem/deactivation.hpp"
@@ -59,7 +60,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -85,11 +85,6 @@ constexpr double kCoherentEnough = 0.25;
 // Echoes from DEs up to this many particle diameters behind the interface count as its
 // reflection.
 constexpr double kEchoDepth = 10.0;
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 struct Options {
   bool quick = false;
@@ -393,7 +388,7 @@ struct RunResult {
 // All-FE run; stations on node planes at the given heights.
 RunResult run_fe(const SetUp& su, const VolumeMesh& mesh, const TimeFunction& burst, double t_run,
                  const std::vector<double>& z) {
-  const auto t0 = Clock::now();
+  const ScopedTimer timer;
   const FemModel fe =
       make_fem_model(mesh, ElasticMaterial{kE, kNu, kRho}, fe_conditions(su.opt.roller, burst));
   FemState fs = make_state(fe);
@@ -407,13 +402,13 @@ RunResult run_fe(const SetUp& su, const VolumeMesh& mesh, const TimeFunction& bu
     for (std::size_t k = 0; k < st.size(); ++k) r.series.v[k].push_back(st[k].mean_vz(fs.v));
     ++r.steps;
   }
-  r.seconds = seconds_since(t0);
+  r.seconds = timer.seconds();
   return r;
 }
 
 RunResult run_coupled(const SetUp& su, const Realisation& pack, const TimeFunction& burst,
                       double t_run, bool lever_arm) {
-  const auto t0 = Clock::now();
+  const ScopedTimer timer;
   const FemModel fe =
       make_fem_model(su.mesh, ElasticMaterial{kE, kNu, kRho}, fe_conditions(su.opt.roller, burst));
   FemState fs = make_state(fe);
@@ -470,7 +465,7 @@ RunResult run_coupled(const SetUp& su, const Realisation& pack, const TimeFuncti
     r.series.v[kS2].push_back(s2.mean_vz(de.particles().velocity));
     ++r.steps;
   }
-  r.seconds = seconds_since(t0);
+  r.seconds = timer.seconds();
   return r;
 }
 
@@ -485,7 +480,7 @@ Realisation pack_one(const SetUp& su, std::span<const Index> de_elements, std::u
   cook.coordination = su.cal.recipe.coordination_target;
   cook.seed = seed;
   cook.threads = o.threads;
-  const auto t0 = Clock::now();
+  const ScopedTimer timer;
   if (o.from_template) {
     const PackingTemplate t = make_packing_template(su.mesh, su.adjacency, cook);
     std::vector<Index> ids;
@@ -494,7 +489,7 @@ Realisation pack_one(const SetUp& su, std::span<const Index> de_elements, std::u
   } else {
     pk.region = pack_region(su.mesh, su.adjacency, de_elements, cook, kRho, "DE part of the bar");
   }
-  pk.cook_seconds = seconds_since(t0);
+  pk.cook_seconds = timer.seconds();
   const Packing& p = pk.region.packing;
   pk.mean_diameter = 2.0 * p.radius.mean();
   pk.spacing = std::cbrt(pk.region.volume / p.num_particles());
@@ -929,12 +924,12 @@ int main(int argc, char** argv) {
     std::printf(", safety %g, %d thread(s)%s, cache %s\n", o.safety, o.threads,
                 o.quick ? ", quick" : "", o.cache.c_str());
     std::fflush(stdout);
-    const auto t0 = Clock::now();
+    const ScopedTimer timer;
     const SetUp su = build(o);
     std::printf("dt = %.3g s (FE %.3g)\n", su.dt, su.dt_fe);
     std::vector<Row> rows;
     for (double ratio : o.ratios) rows.push_back(measure(su, ratio));
-    const std::string text = report(su, rows, seconds_since(t0));
+    const std::string text = report(su, rows, timer.seconds());
     std::printf("\n%s", text.c_str());
     if (!o.out.empty()) {
       std::ofstream f(o.out);

@@ -4,6 +4,7 @@
 #include "shared/util/error.hpp"
 #include "shared/util/log.hpp"
 #include "shared/util/progress.hpp"
+#include "shared/util/scoped_timer.hpp"
 #include "shared/util/threads.hpp"
 #include "shared/util/version.hpp"
 #include "solver/fem/element_quality.hpp"
@@ -14,7 +15,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -24,10 +24,6 @@ namespace fdem {
 namespace {
 
 namespace fs = std::filesystem;
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 } // namespace
 
@@ -119,7 +115,7 @@ struct Diverged : RuntimeError {
 } // namespace
 
 RunSummary run_case(const RunOptions& options) {
-  const auto wall0 = std::chrono::steady_clock::now();
+  const ScopedTimer wall;
   std::optional<Checkpoint> ck;
   CaseFile c;
   std::string resolved;
@@ -231,7 +227,7 @@ RunSummary run_case(const RunOptions& options) {
   };
 
   double snapshot_seconds = 0.0, checkpoint_seconds = 0.0;
-  const auto loop0 = std::chrono::steady_clock::now();
+  const ScopedTimer loop;
   Progress bar("solve", 1000);
   bar.update(static_cast<std::int64_t>(1000.0 * sim.time() / end_time));
   while (sim.time() < end_time * (1.0 - 1e-12)) {
@@ -294,17 +290,15 @@ RunSummary run_case(const RunOptions& options) {
       }
     }
     if (ls.steps - last_good_header.step >= snapshot_every &&
-        snapshot_seconds <= snapshot_budget * seconds_since(loop0)) {
-      const auto t0 = std::chrono::steady_clock::now();
+        snapshot_seconds <= snapshot_budget * loop.seconds()) {
+      const ScopedTimer t(snapshot_seconds);
       last_good = snapshot();
       last_good_header = header();
-      snapshot_seconds += seconds_since(t0);
     }
     if (ls.checkpoint_every > 0 && (sim.time() >= ls.next_checkpoint || last)) {
-      const auto t0 = std::chrono::steady_clock::now();
+      const ScopedTimer t(checkpoint_seconds);
       while (ls.next_checkpoint <= sim.time()) ls.next_checkpoint += ls.checkpoint_every;
       write_checkpoint(checkpoint_path(options.output), header(), snapshot(), *writer);
-      checkpoint_seconds += seconds_since(t0);
     }
     bar.update(static_cast<std::int64_t>(1000.0 * sim.time() / end_time));
   }
@@ -312,7 +306,7 @@ RunSummary run_case(const RunOptions& options) {
   const Index steps = ls.steps;
   const double dt_min = ls.dt_min;
   const double energy_scale = ls.energy_scale, worst_residual = ls.worst_residual;
-  const double loop_seconds = seconds_since(loop0);
+  const double loop_seconds = loop.seconds();
 
   RunSummary out;
   out.steps = steps;
@@ -324,7 +318,7 @@ RunSummary run_case(const RunOptions& options) {
   out.n_beams_broken = sim.de() ? sim.de()->num_broken_beams() : 0;
   out.n_events = sim.num_events();
   out.worst_energy_jump = sim.worst_energy_jump();
-  out.wall_seconds = seconds_since(wall0);
+  out.wall_seconds = wall.seconds();
 
   Summary sm;
   sm.strings.emplace_back("title", cf.title);

@@ -1,13 +1,16 @@
 #include "shared/util/error.hpp"
 #include "shared/util/log.hpp"
 #include "shared/util/progress.hpp"
+#include "shared/util/scoped_timer.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -287,4 +290,46 @@ TEST(Progress, ClockIsReadRarelyInAFastLoop) {
   EXPECT_EQ(bar.done(), n);
   bar.finish();
   EXPECT_NE(out.str().find("1000000/1000000"), std::string::npos);
+}
+
+// ----------------------------------------------------------- timer ----
+// Lower bounds only: a loaded machine may stretch any interval.
+
+TEST(ScopedTimer, SecondsFollowTheClock) {
+  const fdem::ScopedTimer t;
+  const double before = t.seconds();
+  EXPECT_GE(before, 0.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const double after = t.seconds();
+  EXPECT_GE(after, 0.02);
+  EXPECT_GE(after, before);
+}
+
+TEST(ScopedTimer, AddsThePhaseOnceOnLeavingTheScope) {
+  double total = 1.0; // added to, not overwritten
+  double inside = 0.0;
+  const fdem::ScopedTimer outer;
+  {
+    const fdem::ScopedTimer t(total);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    inside = t.seconds();
+    EXPECT_EQ(total, 1.0); // nothing before the end of the scope
+  }
+  const double span = outer.seconds();
+  const double added = total - 1.0;
+  EXPECT_GE(inside, 0.02);
+  EXPECT_GE(added, inside);
+  // Added twice it would be ≥ 2 × inside, more than the outer interval (≈ inside) holds.
+  EXPECT_LE(added, span);
+}
+
+TEST(ScopedTimer, AddsThePhaseWhenLeftByAThrow) {
+  double total = 0.0;
+  try {
+    const fdem::ScopedTimer t(total);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    throw std::runtime_error("phase failed");
+  } catch (const std::runtime_error&) {
+  }
+  EXPECT_GE(total, 0.02);
 }
