@@ -1,4 +1,4 @@
-# The calibrator (issue 6): library fdem_calibrate (the static tension test, the NLopt fit,
+# The calibrator (docs/calibration.md): library fdem_calibrate (the static tension test, the NLopt fit,
 # the failure-strain fit, the dynamic verification, the cache front end) and the thin
 # program `calibrate`.
 fdem_add_library(fdem_calibrate

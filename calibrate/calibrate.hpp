@@ -1,5 +1,5 @@
 #pragma once
-// The calibrate program as a library call (DESIGN.md §4, issue 6):
+// The calibrate program as a library call:
 //
 //   calibrate --E 200e9 --nu 0.3 [--recipe NAME] [--cache data/calibrations.h5] [--json]
 //   calibrate --list [--cache FILE]            keys in the cache

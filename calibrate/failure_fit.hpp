@@ -1,5 +1,5 @@
 #pragma once
-// The beam failure threshold for a target macroscopic tensile strength (issue 6), by
+// The beam failure threshold for a target macroscopic tensile strength, by
 // sequentially linear analysis (SLA) of the tension test with breakage.
 //
 // The beams break by the paper's criterion (eq. 47, 49): axial strain (l − l₀)/l₀ > ε_f; in

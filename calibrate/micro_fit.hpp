@@ -1,6 +1,6 @@
 #pragma once
 // Fitting the micro parameters (E_μ, r_μ) of the cohesive beams to a target macroscopic
-// (E, ν) at a given ν_μ (issue 6, paper sec. 3), on an ensemble of reference blocks packed
+// (E, ν) at a given ν_μ (paper sec. 3), on an ensemble of reference blocks packed
 // with different seeds so that the fit follows the recipe, not one packing's noise.
 //
 // WHY A 1-D FIT IS EXACT. K(E_μ, r_μ) = E_μ r_μ² (A + r_μ² B) (network_stiffness.hpp): the

@@ -1,5 +1,5 @@
 #pragma once
-// The calibration's reference block (issue 6, paper sec. 3: "a simple geometric reference
+// The calibration's reference block (paper sec. 3: "a simple geometric reference
 // shape"): a box of square cross-section and aspect ratio `aspect` along z, packed by the
 // cooker with a named packing recipe. The recipe is what the cache key names (radius
 // distribution and spread, target coordination, cooker version); everything else here

@@ -1,5 +1,5 @@
 #pragma once
-// The static uniaxial tension test of a bonded DE block (issue 6): the macroscopic E and ν
+// The static uniaxial tension test of a bonded DE block: the macroscopic E and ν
 // of a beam network from one linear solve.
 //
 // LOADING. The block is the box `box`, loaded along `axis`. Spheres whose centres lie within

@@ -36,7 +36,7 @@ DemParameters dem_parameters(const CalibrationEntry& e, const Packing& packing, 
                              double density, double damping) {
   DemParameters p;
   p.beam = BeamMaterial{e.E_mu, e.nu_mu, e.r_mu};
-  // The DE domain has the mass of the volume it fills (DESIGN.md §2).
+  // The DE domain has the mass of the volume it fills (the paper's "automatic" density).
   p.density = automatic_density(density * box.size().prod(), packing.radius);
   p.local_damping = damping;
   p.contact = false; // nothing breaks: the beam network alone, as calibrated

@@ -1,5 +1,5 @@
 #pragma once
-// `calibrate --verify` (issue 6): the calibrated micro parameters checked by the explicit
+// `calibrate --verify`: the calibrated micro parameters checked by the explicit
 // DEM solver (solver/dem/dem_model.hpp), on packings the fit never saw (new seeds).
 //
 // 1. QUASI-STATIC TENSION. The reference block with the static test's conditions (end slabs
@@ -9,7 +9,7 @@
 //    displacements, exactly as the static test measures them. Pass: |E − E_cal|/E_cal ≤ 3 %,
 //    |ν − ν_cal| ≤ 0.02.
 // 2. LONGITUDINAL WAVE. A bar (the block's section, 3 times its length) packed with the recipe,
-//    DE density set so that the bar has the mass ρ V of its shell (DESIGN.md §2, automatic
+//    DE density set so that the bar has the mass ρ V of its shell (the paper's "automatic"
 //    density), one end driven at a constant small velocity v₀ from rest, no damping. The
 //    front's arrival at a station is the time the mean axial velocity of the spheres in a
 //    thin slice reaches v₀/2; the speed is the least-squares slope of position against

@@ -1,4 +1,4 @@
-# The packer (issue 3): library fdem_cooker (the solver calls cook() in
+# The packer: library fdem_cooker (the solver calls cook() in
 # process) and the thin program `cooker`.
 fdem_add_library(fdem_cooker
   SOURCES cook.cpp radius_distribution.cpp shell_geometry.cpp shell_inside.cpp cell_grid.cpp

@@ -1,5 +1,5 @@
 #pragma once
-// The bond rule (issue 3): spheres i < j are bonded when their gap is at most
+// The bond rule: spheres i < j are bonded when their gap is at most
 // ε (r_i + r_j), i.e. |x_i − x_j| ≤ (1 + ε)(r_i + r_j). With ε automatic, it is
 // the smallest value that makes the mean coordination of the counted spheres
 // hit the target C (6.2 by default, the cohesive-beam model's isotropy

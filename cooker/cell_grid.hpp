@@ -1,5 +1,5 @@
 #pragma once
-// The cooker's background grid (issue 3): cubic cells of side h over the
+// The cooker's background grid: cubic cells of side h over the
 // shell's box, each labelled once as outside, inside or boundary, so that only
 // spheres in boundary cells ever look at the mesh.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// The cooker's library entry point (issue 3, DESIGN.md §1): fills a closed shell
+// The cooker's library entry point: fills a closed shell
 // with random-radius spheres, dense and isotropic with small overlaps, and bonds
 // neighbours into beams. The program (cooker/main.cpp) and the solver's on-the-
 // fly remeshing both call cook(); nothing here prints or writes files.

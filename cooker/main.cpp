@@ -1,5 +1,5 @@
 // cooker: fills a closed shell with bonded random-radius spheres and writes the
-// packing file of DESIGN.md §3 with an XDMF beside it. A thin driver over
+// packing file (shared/io/packing.hpp) with an XDMF beside it. A thin driver over
 // fdem::cook (cooker/cook.hpp).
 //
 //   cooker --shell part.stl --radius-mean R --radius-spread S --seed K -o pack.h5

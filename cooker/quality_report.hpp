@@ -1,5 +1,5 @@
 #pragma once
-// The cooker's quality report (issue 3): what makes a packing fit for the
+// The cooker's quality report: what makes a packing fit for the
 // cohesive-beam model, measured on the packing itself. Printed by the program
 // and stored as attributes of the packing file (PackingMeta::quality).
 //

@@ -1,8 +1,8 @@
 #pragma once
-// Particle radius distributions of the cooker (issue 3): uniform `mean ± spread`,
+// Particle radius distributions of the cooker: uniform `mean ± spread`,
 // normal and log-normal, truncated so that every radius is positive and the
-// cell list stays efficient. `spread` is relative to `mean` (DESIGN.md §3,
-// attribute radius_spread): the half-width of the uniform law, the coefficient
+// cell list stays efficient. `spread` is relative to `mean` (the packing file's attribute
+// radius_spread, shared/io/packing.hpp): the half-width of the uniform law, the coefficient
 // of variation (std dev / mean) of the normal and log-normal laws.
 
 #include "cooker/random.hpp"

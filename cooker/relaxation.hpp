@@ -1,5 +1,5 @@
 #pragma once
-// Overlap-energy relaxation of a sphere packing inside a shell (issue 3).
+// Overlap-energy relaxation of a sphere packing inside a shell.
 //
 // Energy: U = ½ Σ_pairs δ_ij² + ½ Σ_(sphere, wall contact) δ_iw², with
 // δ_ij = r_i + r_j − |x_i − x_j| and δ_iw = r_i − s_iw, s_iw the signed

@@ -1,5 +1,5 @@
 #pragma once
-// The cooker's resource guard (issue 9): a request that would not fit in memory
+// The cooker's resource guard: a request that would not fit in memory
 // (a huge shell with a tiny radius) is refused before anything that scales with
 // the answer is allocated, with the estimate in the message.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Embree 3 queries against a shell (issue 3): point-in-shell by rays, triangles
+// Embree 3 queries against a shell: point-in-shell by rays, triangles
 // near a point and the closest surface point, by bounded rtcPointQuery. Embree
 // stays behind this header (pimpl). The BVH is built in single precision about
 // the shell's box centre; every answer is finished in double precision on the

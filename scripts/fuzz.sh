@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Fuzzes every file reader (issue 9): builds the libFuzzer targets of tests/fuzz
+# Fuzzes every file reader: builds the libFuzzer targets of tests/fuzz
 # (preset `fuzz`: clang, ASan + UBSan, asserts on) and runs each for a bounded
 # time from its seed corpus, tests/fuzz/corpus/<target>/, plus the regression
 # inputs of its reader.

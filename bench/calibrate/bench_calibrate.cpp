@@ -4,7 +4,7 @@
 //   BM_TensionSolve/N       one CG tension test from the affine start, at r_mu = 0.32
 //   BM_Calibration/N        the whole fit for E = 200 GPa, nu = 0.3: pack 4 seeds, scan,
 //                           NLopt; counters report E_mu, r_mu and the seed spreads
-// DESIGN.md §5's yardstick for the solve: a CG iteration is one sparse product over the
+// The yardstick for the solve: a CG iteration is one sparse product over the
 // 2.6×10⁶ non-zeros of a 10⁴-sphere block (memory bound, ~30 MB per product).
 
 #include "calibrate/micro_fit.hpp"

@@ -1,5 +1,5 @@
 // calibrate_size_study: E and ν of a packing recipe against the reference block's size
-// (issue 6, docs/calibration.md). For each size, over `seeds` packings:
+// (docs/calibration.md). For each size, over `seeds` packings:
 //   (a) the packings: bond gap factor ε found by the recipe's rule, mean coordination over
 //       all spheres and over the bulk (depth ≥ 4 mean radii), mean ± seed standard deviation;
 //   (b) the static E, ν at fixed micro parameters (those given, by default the shipped

@@ -1,4 +1,4 @@
-// Timed runs of the cooker on the issue's reference parts (issue 3): a cube, a
+// Timed runs of the cooker on four reference parts: a cube, a
 // sphere, a torus and an L bracket, uniform ±25 % radii, at given sphere
 // counts; prints one row per run with the quality targets and spheres/s.
 //

@@ -1,5 +1,5 @@
 // bench_wave_reflection: spurious reflection of a longitudinal wave at the FE–DE coupling
-// interface (issue 7, "Wave reflection"; docs/coupling.md).
+// interface (docs/coupling.md, "Spurious reflection at the interface").
 //
 // A bar along z of square section: H8 elements of edge h₁ (default the mean particle
 // diameter d = 2 r̄) from z = 0 to the interface z_I, then a packed DE region with the

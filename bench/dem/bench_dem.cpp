@@ -1,5 +1,5 @@
 // DEM throughput on a ~10⁵-sphere bonded block (jittered simple cubic, face bonds:
-// coordination ~6), at 1 and 2 OpenMP threads (DESIGN.md §5: a beam update is compute
+// coordination ~6), at 1 and 2 OpenMP threads (a beam update is compute
 // bound at roughly 1–3×10⁷ per second per core).
 //
 //   BM_DemStep      a full central-difference step (integration, beams, gather, energies)

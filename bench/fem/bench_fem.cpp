@@ -1,4 +1,4 @@
-// bench_fem: H8 element updates per second per core (DESIGN.md §5: an H8
+// bench_fem: H8 element updates per second per core (an H8
 // update with 8 Gauss points is ~5,000 flops, limit ~2×10⁶ per second per
 // core), with 1 and 2 OpenMP threads, and the 800-element case of the 1D bar
 // oracle (tests/solver/fem/test_bar_oracle.cpp runs 50 and 200).

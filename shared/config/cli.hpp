@@ -2,7 +2,7 @@
 // Command lines declared like case-file sections (parameters.hpp): a program's
 // options are a struct with `static void declare(fdem::Section<T>&)`, so each
 // option has a kind, a default or `fdem::required`, a range and help text, and
-// `--help` is generated from the same declaration (DESIGN.md §4).
+// `--help` is generated from the same declaration.
 //
 //   struct CookOptions {
 //     std::string shell, output;

@@ -1,7 +1,7 @@
 #pragma once
 // Declared parameters: case-file sections and command-line options described
 // once, with kind, default (or "required"), range and help for every key
-// (STYLE.md: deal.II ParameterHandler's declare/parse, MFEM's PrintOptions).
+// (in the manner of deal.II's ParameterHandler declare/parse, MFEM's PrintOptions).
 //
 // A section is a plain struct with a static declare function binding keys to
 // its members:

@@ -3,7 +3,7 @@
 // eq. 10 and Figure 1; André et al. 2012), co-rotational, as one kernel that gives both
 // the dynamic force/torque and the 12×12 tangent stiffness the calibrator assembles.
 //
-// SECTION (DESIGN.md §2): r_b = r_μ (r_i + r_j)/2, S = π r_b², I = π r_b⁴/4, I_O = 2I,
+// SECTION: r_b = r_μ (r_i + r_j)/2, S = π r_b², I = π r_b⁴/4, I_O = 2I,
 // G = E_μ / (2(1 + ν_μ)); l_μ is the centre distance at bonding.
 //
 // KINEMATICS. At bonding the beam gets one world triad: the axis X0 = (x_j − x_i)/l_μ and a
@@ -61,7 +61,8 @@
 
 namespace fdem {
 
-// Micro parameters shared by all beams of a DE domain (DESIGN.md §2).
+// Micro parameters shared by all beams of a DE domain, as `calibrate` fits them
+// (docs/calibration.md).
 struct BeamMaterial {
   double young = 0.0;        // E_μ (Pa), > 0
   double poisson = 0.0;      // ν_μ, in (−1, 0.5)

@@ -5,11 +5,12 @@
 //   Eigen::Vector3d; the name says which is meant.
 // - Orientation: a unit quaternion q (Eigen::Quaterniond) is the *active*
 //   rotation taking body-frame vectors to the world frame: v_world = q * v_body.
-//   Files store it as (w, x, y, z), DESIGN.md §3.
+//   Files store it as (w, x, y, z).
 // - Rotation vectors: theta = angle * axis (right-hand rule). For small angles
-//   it is the infinitesimal rotation of DESIGN.md §2, theta = ½ ∇×u.
+//   it is the infinitesimal rotation theta = ½ ∇×u (the FE → DE transfer,
+//   solver/remesh/field_transfer.hpp).
 // - Point sets and index tables are row-major (n, 3) Eigen matrices so that
-//   they map one-to-one onto the row-major HDF5 datasets of DESIGN.md §3.
+//   they map one-to-one onto the row-major HDF5 datasets (shared/io/h5.hpp).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>

@@ -1,5 +1,5 @@
 #pragma once
-// Atomic file writes (DESIGN.md §3): a reader sees either the old file or the
+// Atomic file writes: a reader sees either the old file or the
 // complete new one, never half a file, even if the writer throws or the
 // machine stops mid-write.
 //

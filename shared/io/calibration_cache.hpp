@@ -1,5 +1,5 @@
 #pragma once
-// The calibration cache of DESIGN.md §3 (issue 6): one HDF5 file, one group per
+// The calibration cache (docs/calibration.md): one HDF5 file, one group per
 // calibrated micro-parameter set, keyed by what changes the answer (the packing
 // recipe and its version, ν_μ, target E and ν). calibrate writes it, the solver
 // reads it and never re-calibrates.

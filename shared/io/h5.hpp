@@ -3,7 +3,7 @@
 // library (C++ API, H5Cpp.h, kept out of this header behind a pimpl so that the
 // modules including it do not see HDF5).
 //
-// Conventions (DESIGN.md §3):
+// Conventions:
 // - Paths inside a file are absolute ("/particles/radius"); "/" is the root.
 // - Datasets are row-major: a 2-D dataset (rows, cols) is written from any
 //   Eigen matrix, whatever its storage order, and read back row-major.

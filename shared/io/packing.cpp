@@ -47,7 +47,7 @@ std::string repeated_pair(const MatX2i& pairs) {
   return {};
 }
 
-// The content rules of DESIGN.md §3 beyond shapes and types. Returns what is
+// The content rules of the packing file (packing.hpp) beyond shapes and types. Returns what is
 // wrong (naming the dataset), or an empty string. Shared by the writer (a bug
 // in the caller) and the reader (a bad file).
 std::string content_problem(const Packing& p) {

@@ -1,5 +1,5 @@
 #pragma once
-// The packing file of DESIGN.md §3: what the cooker writes and calibrate and the
+// The packing file: what the cooker writes and calibrate and the
 // solver read. HDF5, row-major, float64 unless stated, SI units.
 //
 //   /particles/position     (N,3)          centres in the shell's frame

@@ -1,7 +1,7 @@
 #pragma once
 // The boundary of a subset of a volume mesh's elements as a closed triangulated
 // shell: what the cooker fills when a group of finite elements is replaced by
-// discrete elements (DESIGN.md §1, the paper's sec. 3).
+// discrete elements (the paper's sec. 3).
 //
 // A face of a subset element belongs to the boundary when no other element of
 // the subset shares it. Such a face is either a free surface of the whole mesh

@@ -1,5 +1,5 @@
 #pragma once
-// Two kinds of checks (STYLE.md): FDEM_ASSERT for internal invariants (debug
+// Two kinds of checks: FDEM_ASSERT for internal invariants (debug
 // builds only), and exceptions that carry context for everything a user can get
 // wrong. Programs map InputError to exit code 2 and RuntimeError to exit code 1
 // (see main_guard.hpp).

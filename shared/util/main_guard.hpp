@@ -1,7 +1,7 @@
 #pragma once
 // Every program's main is `return fdem::run_main("cooker", argc, argv, body);`:
 // the body is a library call, this turns its exceptions into one line on stderr
-// and the exit codes of DESIGN.md §4 (0 ok, 1 runtime failure, 2 bad input).
+// and the exit codes every program shares (0 ok, 1 runtime failure, 2 bad input).
 
 #include <functional>
 #include <string_view>

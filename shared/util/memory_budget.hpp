@@ -1,6 +1,6 @@
 #pragma once
 // How much memory a request may take, so that one that would not fit is
-// refused before it allocates (issue 9: resource guards), with its estimate in
+// refused before it allocates (a resource guard), with its estimate in
 // the message instead of an out-of-memory kill halfway through.
 //
 // The budget is the environment variable FDEM_MEMORY_LIMIT when set (bytes,

@@ -1,5 +1,6 @@
 #pragma once
-// The toolchain version every output file records (DESIGN.md §3).
+// The toolchain version every output file records (attribute `version` of packing files,
+// calibration cache entries and results.h5; `version` in summary.json).
 namespace fdem {
 const char* version();
 } // namespace fdem

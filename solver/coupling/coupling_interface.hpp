@@ -57,9 +57,8 @@ struct CouplingInterface {
 // `de_element` (optional, per DE, −1 where unknown): the element that holds the DE's
 // centre. A DE then only couples to a face that touches that element (shares a node with
 // it): a face beyond another element of the region would glue the DE to the FE through
-// that element's DEs, and across whatever crack they hold. On the notched plate a DE of a
-// part substituted beside the cracked notch column, 2 radii from the column's far face,
-// was glued to it across the open crack: moved 2.6 mm by the correction, a 3 % energy jump.
+// that element's DEs, and across whatever crack they hold (docs/remeshing.md: on the
+// notched plate such a DE was glued across the open crack).
 CouplingInterface
 find_coupling_interface(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                         std::span<const Index> de_elements,

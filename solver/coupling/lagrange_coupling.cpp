@@ -75,9 +75,8 @@ LagrangeCoupling::LagrangeCoupling(CouplingInterface interface, const FemModel& 
   // A row is inert (a unit pivot, decoupled from the others, with W = 0 gives Λ = 0) when
   // nothing can meet it, or when the DE's own translation along it follows a condition:
   // the condition holds it, and the coupling could only pull the face to it, through the
-  // FE nodes off the condition's plane and the DE's rotation. A DE on the Kalthoff
-  // symmetry plane centred 2 % of its radius off its face got Λ = 1.4e7 N there, alternating
-  // in sign, and 13.7 J of spurious work in one step.
+  // FE nodes off the condition's plane and the DE's rotation, with a large multiplier of
+  // alternating sign and spurious work (docs/remeshing.md, "Parts cut from one packing").
   inert_.assign(static_cast<std::size_t>(3 * p_count), 0);
   for (Index k = 0; k < p_count; ++k)
     for (int c = 0; c < 3; ++c) {

@@ -94,7 +94,7 @@ struct DemEnergies {
 };
 
 // m_total / Σ 4/3 π r³: the density that gives the spheres a chosen total mass (the
-// paper's "automatic" density, DESIGN.md §2).
+// paper's "automatic" density).
 double automatic_density(double total_mass, const Eigen::VectorXd& radius);
 
 class DemModel {
@@ -138,7 +138,7 @@ public:
   void set_velocity_field(const std::vector<Index>& set,
                           const std::function<Vec3(const Vec3& x)>& field);
 
-  // Places the DEs (e.g. a field transferred from the FE part, DESIGN.md §2) before the first
+  // Places the DEs (e.g. a field transferred from the FE part, field_transfer.hpp) before the first
   // step; the beams keep their bonding state, so this loads them. Throws InputError for
   // wrong sizes and RuntimeError once stepping has started.
   void set_configuration(const MatX3d& position, const std::vector<Quat>& orientation);

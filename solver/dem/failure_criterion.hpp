@@ -1,5 +1,5 @@
 #pragma once
-// Beam failure laws (strategies, STYLE.md): one documented signature,
+// Beam failure laws (strategies): one documented signature,
 //   bool breaks(const BeamLoad& load) const,
 // evaluated on every intact beam at every force evaluation, on the current configuration.
 // A beam that breaks carries nothing afterwards; the elastic energy it held at that instant

@@ -2,7 +2,7 @@
 // Removing FE elements that are about to be replaced by discrete elements
 // (sec. 3). Called between steps. Each removed element takes its lumped mass
 // shares with it, with the momentum those shares carry at the half-step
-// velocity (the velocity the FE → DE transfer interpolates, DESIGN.md §2), so
+// velocity (the velocity the FE → DE transfer interpolates, field_transfer.hpp), so
 //   mass_before     = mass_after     + removed.mass
 //   momentum_before = momentum_after + removed.momentum   (Σ m v^{n−½})
 // hold to round-off and the DE side can receive exactly what left. Its forces

@@ -1,6 +1,6 @@
 #pragma once
 // Energy and reaction-force histories of the FE part, one record per step,
-// in the layout of the results file's /history (DESIGN.md §3). A record
+// in the layout of the results file's /history (docs/results_format.md). A record
 // describes state.energy.time, one step behind the state (central_difference.hpp).
 
 #include "solver/fem/fem_model.hpp"

@@ -24,7 +24,7 @@ struct GaussFields {
 GaussFields gauss_fields(const FemModel& model, const FemState& state);
 
 // max over the element's Gauss points of the max principal strain, (e); the
-// quantity DESIGN.md §3 stores as fe/max_principal_strain.
+// quantity results.h5 stores as fe/max_principal_strain (docs/results_format.md).
 Eigen::VectorXd element_max_principal_strain(const FemModel& model, const FemState& state);
 
 } // namespace fdem

@@ -16,9 +16,9 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
   const auto sz = [](Index i) { return static_cast<std::size_t>(i); };
   if (in.coupled.empty()) return out;
   FDEM_ASSERT(in.target_displacement.rows() == static_cast<Index>(in.coupled.size()));
-  // Only beams with a movable end enter (the rest of the network is neither solved for nor
-  // loaded by the change): late in the Kalthoff run the whole network's tangent made the
-  // correction 1.5 s an event for a few hundred movable DEs among 25,000.
+  // Only beams with a movable end enter: the rest of the network is neither solved for nor
+  // loaded by the change, and its tangent would make the cost of an event grow with the
+  // whole DE network rather than with the movable DEs (docs/remeshing.md).
   std::vector<std::uint8_t> left_out(in.beams->broken);
   left_out.resize(static_cast<std::size_t>(in.beams->size()), 0);
   for (Index b = 0; b < in.beams->size(); ++b)
@@ -119,7 +119,7 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
       (in.reference->colwise().maxCoeff() - in.reference->colwise().minCoeff()).norm();
   // With the relaxation the solve also moves the DEs by what their own unbalanced forces
   // ask, |f| / k per dof (a Jacobi estimate): against the prescribed changes alone, a part
-  // whose coupled DEs were already on their targets had its relaxation (19 µm) refused.
+  // whose coupled DEs already sit on their targets would have its relaxation refused.
   double relax_scale = 0.0;
   if (in.relax)
     for (Index d = 0; d < 6 * n; ++d) {

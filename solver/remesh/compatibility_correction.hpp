@@ -26,9 +26,8 @@
 //
 // Movable DEs tied to nothing prescribed (a sphere without beams, a cluster bonded only to
 // itself) have no equilibrium to keep: a relative diagonal shift of 1e-10 on K_rr gives
-// them ΔU = 0 and leaves the others unchanged to that order. (Without it such a sphere made
-// K_rr singular and the whole correction was skipped: 14 of the 116 events of the Kalthoff
-// case.)
+// them ΔU = 0 and leaves the others unchanged to that order (without it such a sphere makes
+// K_rr singular).
 #include "shared/geometry/types.hpp"
 #include "solver/dem/beam_set.hpp"
 

@@ -1,5 +1,5 @@
 #pragma once
-// DE → DE field transfer when DE regions coalesce in "repack" mode (sec. 5.2, DESIGN.md §2):
+// DE → DE field transfer when DE regions coalesce in "repack" mode (sec. 5.2):
 // the old DE centres, in the reference configuration, are tetrahedralised (CGAL Delaunay),
 // every new DE centre is located in a tetrahedron and the old fields are interpolated there
 // with the T4 shape functions, i.e. the barycentric coordinates
@@ -73,7 +73,7 @@ Eigen::MatrixXd interpolate(const std::vector<DeInterpolator::Weights>& weights,
 
 // Orientations: the old quaternions are mapped to rotation vectors (log, angle in [0, π]),
 // interpolated as above and mapped back (exp). This is the small-rotation model of the
-// FE → DE transfer (θ = ½ ∇×u, DESIGN.md §2): blending rotation vectors is only meaningful
+// FE → DE transfer (θ = ½ ∇×u, field_transfer.hpp): blending rotation vectors is only meaningful
 // while the rotations are far from π (at π the log jumps between θ and −θ) and close to one
 // another across a tetrahedron; a field of rotation vectors linear in the reference position
 // is then reproduced exactly. Large rigid rotations of a region are not handled correctly.

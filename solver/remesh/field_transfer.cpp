@@ -331,7 +331,7 @@ TransferredFields transfer_from_fe(const FemModel& model, const FemState& state,
     if (!ep.inside) outside_distance[p] = ep.distance;
     out.displacement.row(p) = interpolate(mesh, state.u, ep.element, ep.xi).transpose();
     out.velocity.row(p) = interpolate(mesh, state.v, ep.element, ep.xi).transpose();
-    // θ = ½ ∇×u, the axial vector of skew(∇u) (DESIGN.md §2; not eq. 31's ∇×u).
+    // θ = ½ ∇×u, the axial vector of skew(∇u) (not eq. 31's ∇×u).
     const Vec3 theta = axial_vector(field_gradient(mesh, state.u, ep.element, ep.xi));
     out.orientation[p] = quat_from_rotation_vector(theta);
     out.angular_velocity.row(p) =

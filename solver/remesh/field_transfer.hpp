@@ -1,5 +1,5 @@
 #pragma once
-// FE → DE field transfer at a substitution (paper sec. 5.1, eq. 26–27; DESIGN.md §2).
+// FE → DE field transfer at a substitution (paper sec. 5.1, eq. 26–27).
 //
 // Each new DE sits at its reference position X_d (the packing is made in the mesh's
 // reference frame). It takes the fields of the element that contains X_d:

@@ -159,12 +159,8 @@ PackedRegion cut_from_template(const PackingTemplate& t, const VolumeMesh& mesh,
     // So is a DE bonded in the template into an element across the part's boundary that
     // stays FE and touches its own element (the coupling, which stands in for the bond the
     // cut took, only glues a DE to a face that touches its element: coupling_interface.hpp).
-    // Left free, the layer under the cut was soft: the reduced coupled bar's reaction fell
-    // 1.6 % below the all-DE bar's (1.4 % above it coupled), and a plane wave's reflection
-    // was 0.27 against 0.17. Coupled at its face point, the layer moved with it, and the
-    // beams under it took the normal strain it did not: the Kalthoff case at r = 0.5 mm
-    // broke 3,041 beams against 2,677 (the rows read the FE half way to the centre now,
-    // de.coupling_point; docs/coupling.md).
+    // Left free, the layer under the cut is soft (docs/remeshing.md, "Parts cut from one
+    // packing"); where its rows read the FE field is de.coupling_point (docs/coupling.md).
     const Index p = ids[static_cast<std::size_t>(k)];
     for (Index q = t.bond_offset[static_cast<std::size_t>(p)];
          !flagged && q < t.bond_offset[static_cast<std::size_t>(p + 1)]; ++q) {

@@ -1,12 +1,10 @@
 #pragma once
 // One packing of the whole mesh, from which every DE part is cut (`remesh.packing:
-// template`). A part packed alone inside a few elements is looser than the bulk: on the
-// Kalthoff case at r = 0.75 mm one-element parts (a median of 11 DEs) filled 43 % of
-// their volume where one packing of the plate fills 57 %, their coordination was 4.9
-// against 7.2, and their beams strained twice as unevenly as the fully DEM plate's at the
-// same places (so they broke 145 beams where the plate breaks 13). Cut from one packing,
-// every part is a piece of the fully DEM lattice: parts meet as inside it, and junction
-// beams are the packing's own bonds across the cut.
+// template`). A part packed alone inside a few elements is looser than the bulk: it fills
+// less of its volume, has fewer bonds per DE, and its beams strain unevenly and break all
+// over the DE regions (measured in docs/remeshing.md, "Parts cut from one packing"). Cut
+// from one packing, every part is a piece of the fully DEM lattice: parts meet as inside
+// it, and junction beams are the packing's own bonds across the cut.
 //
 // A template DE belongs to the element that holds its centre, so a part's spheres reach
 // up to one radius into its neighbours (a cut through a packing, not a wall layer): the

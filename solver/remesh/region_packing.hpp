@@ -1,5 +1,5 @@
 #pragma once
-// Filling a set of finite elements with discrete elements (sec. 3, DESIGN.md §2): the
+// Filling a set of finite elements with discrete elements (sec. 3): the
 // boundary of the element set is extracted as a closed shell (shared/mesh/boundary_shell),
 // the cooker packs it in the reference configuration, and the DEs get the density that
 // gives them the mass of the FE volume they replace (the paper's "automatic" density).

@@ -3,7 +3,7 @@
 // criterion that marks elements (eq. 48, 50), and the selection that turns the marked elements
 // into packable regions, coalesced with the DE regions they touch (sec. 3, 5.2).
 //
-// Substitution criteria are strategies (STYLE.md) with one documented signature,
+// Substitution criteria are strategies with one documented signature,
 //   double point_value(const double strain[6], const double stress[6]) const,
 // the criterion's quantity at one Gauss point (Voigt order and tensor shear components of
 // element_kernels.hpp). An element's value is the max over its Gauss points, and it meets the

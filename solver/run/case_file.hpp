@@ -1,12 +1,12 @@
 #pragma once
-// The solver's case file (DESIGN.md §4: `solver run case.yaml -o out/ [--set k=v ...]`):
+// The solver's case file (`solver run case.yaml -o out/ [--set k=v ...]`):
 // every section and key declared once with default, range and help
 // (shared/config/parameters.hpp); docs/case_file.md is generated from these
 // declarations (`solver reference`).
 //
 // A run has one FE mesh for the whole body. DE regions replace sets of its elements:
 // `de.initial_region` declares the ones present from the start (a box of element
-// centroids, or all of them); the adaptive substitution adds more (issue 8). Boundary
+// centroids, or all of them); the adaptive substitution adds more (sec. 3). Boundary
 // conditions select FE nodes and DEs by the same geometric selectors, so one condition
 // (and one reaction history) holds whichever discretisation is there.
 #include "shared/geometry/types.hpp"
@@ -79,7 +79,7 @@ struct DeSection {
   static void declare(Section<DeSection>& s);
 };
 
-// Adaptive substitution (issue 8, sec. 3 and 5).
+// Adaptive substitution (sec. 3 and 5).
 struct RemeshSection {
   bool enabled = false;
   std::string criterion = "max_principal_strain";

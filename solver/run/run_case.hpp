@@ -1,5 +1,6 @@
 #pragma once
-// `solver run`: one case file → results.h5, results.xdmf, summary.json (DESIGN.md §3).
+// `solver run`: one case file → results.h5, results.xdmf, summary.json
+// (docs/results_format.md).
 // The time loop drives FE only, DE only, or both coupled (solver/coupling), with one
 // global step dt = safety × min(dt_FE, dt_DE).
 //

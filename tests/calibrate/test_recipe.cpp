@@ -1,6 +1,6 @@
-// The packing recipes' coordination scope (issue 6, size study): the bulk recipe's rule makes
-// the mean coordination of the bulk hit its target whatever the block size, the scope is part
-// of the cache key, and a calibration stores the bond gap factor its blocks were bonded with.
+// The packing recipes' coordination scope (the size study, docs/calibration.md): the bulk recipe's
+// rule makes the mean coordination of the bulk hit its target whatever the block size, the scope is
+// part of the cache key, and a calibration stores the bond gap factor its blocks were bonded with.
 
 #include "calibrate/calibrate.hpp"
 #include "calibrate/reference_block.hpp"

@@ -1,4 +1,4 @@
-// fdem::cook (cooker/cook.hpp) at reduced size on the four parts: every
+// fdem::cook (cooker/cook.hpp) at reduced size on four reference parts: every
 // property of the packing file checked against independent references
 // (analytic solids, brute-force distances and pair searches), the bond rule,
 // reproducibility, and each bad input.

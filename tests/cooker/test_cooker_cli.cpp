@@ -1,4 +1,4 @@
-// The `cooker` program (cooker/main.cpp): exit codes of DESIGN.md §4, no
+// The `cooker` program (cooker/main.cpp): exit codes (main_guard.hpp), no
 // output left behind on bad input, and a packing file (plus XDMF) that reads
 // back, reproducibly, for each reference shell of data/shells.
 

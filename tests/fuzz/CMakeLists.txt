@@ -1,4 +1,4 @@
-# Robustness of every reader against malformed input (issue 9).
+# Robustness of every reader against malformed input.
 #
 # - test_malformed_inputs (normal builds): each file of regressions/<reader>/
 #   (inputs the fuzzers once broke a reader with) and a set of hand-made broken

@@ -1,4 +1,4 @@
-// The programs on malformed input and on requests too large to hold (issue 9):
+// The programs on malformed input and on requests too large to hold:
 // exit code 2, one error line on stderr that names the bad file (or gives the
 // estimate, for a request that would not fit), and no output file left behind.
 // Run with FDEM_LOG_LEVEL=error so that the error line is all stderr holds.

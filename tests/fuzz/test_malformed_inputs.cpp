@@ -1,4 +1,4 @@
-// Every reader against malformed input (issue 9): a reader returns a valid
+// Every reader against malformed input: a reader returns a valid
 // object or throws InputError naming the file, nothing else (no other
 // exception, no crash, no unbounded allocation).
 //

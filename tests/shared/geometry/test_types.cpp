@@ -29,7 +29,7 @@ TEST(RotationVector, MatchesEigenAngleAxis) {
 
 TEST(AxialVector, IsHalfCurlOfRigidRotationGradient) {
   // u = w × x has ∇u = skew(w); its infinitesimal rotation must be w itself, not
-  // 2w (DESIGN.md §2: the paper's eq. 37 doubles it).
+  // 2w (the paper's eq. 37 doubles it).
   const Vec3 w(0.01, -0.02, 0.03);
   EXPECT_LT((axial_vector(skew(w)) - w).norm(), 1e-16);
   // A symmetric gradient (pure strain) carries no rotation.

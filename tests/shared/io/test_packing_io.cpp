@@ -1,4 +1,4 @@
-// The packing file of DESIGN.md §3: a bit-exact round trip, and read_packing
+// The packing file (shared/io/packing.hpp): a bit-exact round trip, and read_packing
 // refusing each kind of broken file with one InputError that names the file
 // and the dataset or attribute at fault.
 
@@ -97,7 +97,7 @@ TEST(PackingFile, RoundTripIsBitExact) {
   EXPECT_EQ(q.meta.quality, p.meta.quality);
 }
 
-TEST(PackingFile, LayoutIsTheDesignContract) {
+TEST(PackingFile, LayoutIsTheDocumentedOne) {
   const fs::path file = scratch_dir("packing_layout") / "pack.h5";
   const Packing p = sample_packing();
   write_packing(file, p);

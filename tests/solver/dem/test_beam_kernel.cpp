@@ -122,7 +122,7 @@ double force_scale(const Beam& b) {
 
 } // namespace
 
-TEST(BeamKernel, SectionFollowsDesignFormulas) {
+TEST(BeamKernel, SectionFollowsTheDocumentedFormulas) {
   const BeamSection s = make_beam_section(kMaterial, 2e-3, 1e-3, 2.9e-3);
   const double rb = 0.6 * 1.5e-3;
   EXPECT_DOUBLE_EQ(s.radius, rb);

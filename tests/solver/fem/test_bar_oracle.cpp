@@ -1,4 +1,4 @@
-// 1D bar oracle (issue 5): ν = 0, lateral faces free, clamped at x = 0,
+// 1D bar oracle: ν = 0, lateral faces free, clamped at x = 0,
 // u(L, t) = U₀ sin ωt. The exact solution by the method of images,
 //   u(x,t) = Σ_{m≥0} [f(t − ((2m+1)L − x)/c) − f(t − ((2m+1)L + x)/c)],
 //   f(s) = U₀ sin(ωs) H(s), c = √(E/ρ),

@@ -1,6 +1,6 @@
 // Energy and momentum: boundary and load work equal kinetic + strain energy
 // (the scheme's exact discrete identity for a constant step, O(ΔΔt) with a
-// varying one; the issue asks for 0.1 %), free vibration conserves energy, and
+// varying one; checked to 0.1 %), free vibration conserves energy, and
 // with no external load the momentum of random initial velocities is conserved.
 
 #include "solver/fem/central_difference.hpp"

@@ -1,4 +1,4 @@
-// Results writer (DESIGN.md §3): every dataset reads back through h5::File as
+// Results writer (docs/results_format.md): every dataset reads back through h5::File as
 // written, frames are numbered in time order, history and events have the promised
 // shapes (even when empty), the .xdmf points at datasets that exist with the declared
 // shapes, summary.json parses, files appear only at finish(), a run that stops early

@@ -1,6 +1,6 @@
-// FE → DE field transfer (sec. 5.1, eq. 26–27; DESIGN.md §2): point location and the
+// FE → DE field transfer (sec. 5.1, eq. 26–27): point location and the
 // inverse isoparametric map, exact transfer of linear fields and of their gradients, the
-// ½ of θ = ½ ∇×u, and the two physical contracts of DESIGN.md §2 on a packed region — a
+// ½ of θ = ½ ∇×u, and the transfer's two physical contracts on a packed region — a
 // rigid motion transfers into zero beam forces, a uniform strain into the FE stress.
 #include "../shipped_calibration.hpp"
 #include "shared/dem/beam_assembly.hpp"

@@ -1,4 +1,4 @@
-// Region packing at a notch (issue 8): a region whose shell wraps around a slot tip and
+// Region packing at a notch: a region whose shell wraps around a slot tip and
 // holds a one-cell fin thinner than the largest spheres. Spheres pushed into the fin
 // jam there (overlap 6–18 % of r with both flanks, however long the relaxation runs): the
 // cooker removes the few jammed ones and converges. Measuring that needs the wall rule

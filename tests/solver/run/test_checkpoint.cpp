@@ -1,4 +1,4 @@
-// Checkpoint/restart, divergence detection and thread-count reproducibility (issue 9):
+// Checkpoint/restart, divergence detection and thread-count reproducibility:
 // a run killed (SIGKILL) in the middle of writing a checkpoint resumes from the previous
 // one and ends bitwise identical to an uninterrupted run, across substitution events; two
 // threads give the same bits as one; a collapsing mesh stops with a divergence message and

@@ -1,4 +1,4 @@
-// Substitution events (issue 8, sec. 3, 5) through the solver's Simulation: mass and
+// Substitution events (sec. 3, 5) through the solver's Simulation: mass and
 // momentum across an event, a substitution inside a uniformly moving body changes
 // nothing, both coalescence modes on a two-event case, and the reduced notched plate
 // (data/cases/small/02_notched_plate.yaml) reaches its expected outcome.
@@ -487,8 +487,7 @@ TEST(NotchedPlateCase, SubstitutesThenCracksAcrossTheCentre) {
   const RunSummary s = run_case(o);
   ASSERT_GE(s.n_events, 2);
   // The energy budget closes through the events (the events' own jumps are reported
-  // apart, in /events/energy_jump), and no event changes the total energy by 2 % or more
-  // (issue 8's target).
+  // apart, in /events/energy_jump), and no event changes the total energy by 2 % or more.
   EXPECT_LT(s.energy_balance_error, 5e-3);
   EXPECT_LT(s.worst_energy_jump, 0.02);
   const auto f = h5::File::open_read(o.output / "results.h5");
