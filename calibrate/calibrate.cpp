@@ -25,58 +25,56 @@ namespace fdem::calibration {
 
 void CalibrateOptions::declare(Section<CalibrateOptions>& s) {
   using O = CalibrateOptions;
-  s.real("E", &O::E, 0.0, Range::non_negative(),
+  s.real("E", &O::E, Range::non_negative(),
          "target macroscopic Young's modulus [Pa] (needed to calibrate)");
-  s.real("nu", &O::nu, -1.0, Range::right_open(-1.0, 0.5),
+  s.real("nu", &O::nu, Range::right_open(-1.0, 0.5),
          "target macroscopic Poisson ratio (needed to calibrate; -1: not given)");
-  s.real("nu_mu", &O::nu_mu, 0.3, Range::open(-1.0, 0.5), "beam Poisson ratio nu_mu");
-  s.choice("recipe", &O::recipe, "default", recipe_names(),
+  s.real("nu_mu", &O::nu_mu, Range::open(-1.0, 0.5), "beam Poisson ratio nu_mu");
+  s.choice("recipe", &O::recipe, recipe_names(),
            "packing recipe: default (uniform radii +-25 %, mean coordination 6.2), bulk (the "
            "same, coordination 6.2 in the bulk), narrow (+-10 %), lognormal (25 % c.v.)");
-  s.string("cache", &O::cache, "data/calibrations.h5", "calibration cache file (HDF5)")
-      .metavar("file");
-  s.boolean("json", &O::json, false, "print the entry as one JSON object on stdout");
-  s.boolean("list", &O::list, false, "list the keys in the cache and exit");
-  s.string("show", &O::show, "", "print the cache entry KEY and exit").metavar("KEY");
-  s.boolean("force", &O::force, false, "recalibrate even if the cache has the entry");
-  s.boolean("verify", &O::verify, false,
+  s.string("cache", &O::cache, "calibration cache file (HDF5)").metavar("file");
+  s.boolean("json", &O::json, "print the entry as one JSON object on stdout");
+  s.boolean("list", &O::list, "list the keys in the cache and exit");
+  s.string("show", &O::show, "print the cache entry KEY and exit").metavar("KEY");
+  s.boolean("force", &O::force, "recalibrate even if the cache has the entry");
+  s.boolean("verify", &O::verify,
             "check the entry by explicit dynamics: quasi-static tension and wave speed");
-  s.integer("particles", &O::particles, 10'000, Range::closed(200, 2e6),
-            "spheres per reference block");
-  s.integer("seeds", &O::seeds, 4, Range::closed(1, 64),
+  s.integer("particles", &O::particles, Range::closed(200, 2e6), "spheres per reference block");
+  s.integer("seeds", &O::seeds, Range::closed(1, 64),
             "reference blocks (packing seeds) averaged by the fit");
-  s.integer("seed", &O::seed, 1, Range::non_negative(), "first packing seed");
-  s.real("aspect", &O::aspect, 2.0, Range::closed(1.0, 10.0),
+  s.integer("seed", &O::seed, Range::non_negative(), "first packing seed");
+  s.real("aspect", &O::aspect, Range::closed(1.0, 10.0),
          "reference block length / cross-section edge");
-  s.real("r_mu_min", &O::r_mu_min, 0.1, Range::open(0.0, 2.0),
+  s.real("r_mu_min", &O::r_mu_min, Range::open(0.0, 2.0),
          "smallest r_mu scanned (lower reaches higher nu, at a higher solve cost)");
-  s.real("r_mu_max", &O::r_mu_max, 1.0, Range::left_open(0.0, 2.0), "largest r_mu scanned");
-  s.integer("scan_points", &O::scan_points, 5, Range::closed(3, 100),
+  s.real("r_mu_max", &O::r_mu_max, Range::left_open(0.0, 2.0), "largest r_mu scanned");
+  s.integer("scan_points", &O::scan_points, Range::closed(3, 100),
             "r_mu values of the reachable-nu scan (log-spaced)");
-  s.real("nu_tolerance", &O::nu_tolerance, 1e-5, Range::left_open(0.0, 0.01),
+  s.real("nu_tolerance", &O::nu_tolerance, Range::left_open(0.0, 0.01),
          "stop the fit when |mean nu - target| is below this");
-  s.integer("max_evaluations", &O::max_evaluations, 40, Range::closed(3, 1000),
+  s.integer("max_evaluations", &O::max_evaluations, Range::closed(3, 1000),
             "NLopt evaluations of the fit (one solve per seed each)");
-  s.choice("solver", &O::solver, "cg", {"cg", "cholesky"},
+  s.choice("solver", &O::solver, {"cg", "cholesky"},
            "linear solver of the static test: cg (Jacobi-preconditioned, warm-started) or "
            "cholesky (Eigen SimplicialLDLT; small blocks)");
-  s.real("end_slab", &O::end_slab, 1.0, Range::positive(),
+  s.real("end_slab", &O::end_slab, Range::positive(),
          "end slabs driven axially, thickness in mean radii");
-  s.real("central_fraction", &O::central_fraction, 0.5, Range::left_open(0.0, 1.0),
+  s.real("central_fraction", &O::central_fraction, Range::left_open(0.0, 1.0),
          "part of the length whose displacements give the strain");
-  s.real("lateral_margin", &O::lateral_margin, 0.0, Range::non_negative(),
+  s.real("lateral_margin", &O::lateral_margin, Range::non_negative(),
          "excluded from the strain fit near the lateral faces, in mean radii");
-  s.real("strength", &O::strength, 0.0, Range::non_negative(),
+  s.real("strength", &O::strength, Range::non_negative(),
          "target macroscopic tensile strength [Pa]: calibrates the beam failure strain (0: no)");
-  s.integer("strength_particles", &O::strength_particles, 3000, Range::closed(200, 2e6),
+  s.integer("strength_particles", &O::strength_particles, Range::closed(200, 2e6),
             "spheres per block of the failure calibration");
-  s.integer("strength_max_breaks", &O::strength_max_breaks, 4000, Range::closed(1, 1e7),
+  s.integer("strength_max_breaks", &O::strength_max_breaks, Range::closed(1, 1e7),
             "beams broken at most per block by the failure calibration");
-  s.integer("verify_particles", &O::verify_particles, 0, Range::closed(0, 2e6),
+  s.integer("verify_particles", &O::verify_particles, Range::closed(0, 2e6),
             "spheres of the verification blocks (0: as --particles)");
-  s.real("verify_density", &O::verify_density, 7800.0, Range::positive(),
+  s.real("verify_density", &O::verify_density, Range::positive(),
          "macroscopic density of the verification's wave test [kg/m^3]");
-  s.integer("threads", &O::threads, 0, Range::closed(0, 1024),
+  s.integer("threads", &O::threads, Range::closed(0, 1024),
             "OpenMP threads (0: default); never changes the result");
 }
 

@@ -20,6 +20,8 @@
 
 namespace fdem::calibration {
 
+// The command-line options; each member's initial value is its option's default (declare()
+// in calibrate.cpp takes it from here).
 struct CalibrateOptions {
   double E = 0.0;   // target Young's modulus (Pa); 0: not given
   double nu = -1.0; // target Poisson ratio; −1: not given

@@ -23,6 +23,7 @@
 
 namespace {
 
+// The command-line options; each member's initial value is its option's default.
 struct CookOptions {
   std::string shell, output;
   double radius_mean = 0, radius_spread = 0, radius_truncation = 2;
@@ -46,35 +47,35 @@ struct CookOptions {
            "mean sphere radius [m]");
     s.real("radius_spread", &CookOptions::radius_spread, fdem::required, Range::closed(0, 2),
            "relative spread: half-width (uniform) or std dev / mean (normal, lognormal)");
-    s.choice("radius_distribution", &CookOptions::radius_distribution, "uniform",
+    s.choice("radius_distribution", &CookOptions::radius_distribution,
              {"uniform", "normal", "lognormal"}, "radius law");
-    s.real("radius_truncation", &CookOptions::radius_truncation, 2.0, Range::closed(0.5, 6),
+    s.real("radius_truncation", &CookOptions::radius_truncation, Range::closed(0.5, 6),
            "normal/lognormal: keep radii within this many standard deviations");
     s.integer("seed", &CookOptions::seed, fdem::required, Range::non_negative(),
               "random seed; the same seed gives the same packing");
-    s.real("volume_fraction", &CookOptions::volume_fraction, 0.62, Range::closed(0.05, 0.64),
+    s.real("volume_fraction", &CookOptions::volume_fraction, Range::closed(0.05, 0.64),
            "target bulk volume fraction");
-    s.real("coordination", &CookOptions::coordination, 6.2, Range::closed(0, 12),
+    s.real("coordination", &CookOptions::coordination, Range::closed(0, 12),
            "target mean number of bonds per sphere (sets the bond gap factor)");
-    s.choice("coordination_scope", &CookOptions::coordination_scope, "all", {"all", "bulk"},
+    s.choice("coordination_scope", &CookOptions::coordination_scope, {"all", "bulk"},
              "spheres over which --coordination is the mean: all, or bulk (centres at depth >= " +
                  std::to_string(int(fdem::bulk_depth_factor)) +
                  " mean radii below the wall; at least " + std::to_string(fdem::min_bulk_spheres) +
                  " of them); the gap factor found bonds every pair, wall spheres included");
-    s.real("bond_gap_factor", &CookOptions::bond_gap_factor, -1, Range::right_open(-1, 1),
+    s.real("bond_gap_factor", &CookOptions::bond_gap_factor, Range::right_open(-1, 1),
            "bond pairs with gap <= factor * (r_i + r_j); negative: automatic from --coordination");
-    s.real("overlap_tolerance", &CookOptions::overlap_tolerance, 0.01, Range::closed(1e-4, 0.1),
+    s.real("overlap_tolerance", &CookOptions::overlap_tolerance, Range::closed(1e-4, 0.1),
            "largest allowed overlap, relative to the radius");
-    s.integer("max_sweeps", &CookOptions::max_sweeps, 20000, Range::closed(1, 1e9),
+    s.integer("max_sweeps", &CookOptions::max_sweeps, Range::closed(1, 1e9),
               "relaxation sweeps before giving up");
-    s.integer("max_particles", &CookOptions::max_particles, 50'000'000, Range::closed(1, 1e12),
+    s.integer("max_particles", &CookOptions::max_particles, Range::closed(1, 1e12),
               "refuse requests needing more spheres than this");
-    s.integer("quality_samples", &CookOptions::quality_samples, -1, Range::closed(-1, 1e9),
+    s.integer("quality_samples", &CookOptions::quality_samples, Range::closed(-1, 1e9),
               "Monte-Carlo points of the density profile; -1 automatic, 0 none");
     s.integer(
-        "threads", &CookOptions::threads, 0, Range::closed(0, 1024),
+        "threads", &CookOptions::threads, Range::closed(0, 1024),
         "OpenMP threads (0: automatic, up to the cores idle at start); never changes the result");
-    s.boolean("xdmf", &CookOptions::xdmf, true, "also write an .xdmf beside the .h5 for ParaView");
+    s.boolean("xdmf", &CookOptions::xdmf, "also write an .xdmf beside the .h5 for ParaView");
   }
 };
 

@@ -37,12 +37,12 @@ struct RunArgs {
              "output directory (results.h5, results.xdmf, summary.json)")
         .short_name('o')
         .metavar("dir");
-    s.strings("set", &RunArgs::set, {}, "override a case-file key: section.key=value (repeatable)")
+    s.strings("set", &RunArgs::set, "override a case-file key: section.key=value (repeatable)")
         .metavar("key=value");
-    s.integer("threads", &RunArgs::threads, 0, fdem::Range::closed(0, 1024),
+    s.integer("threads", &RunArgs::threads, fdem::Range::closed(0, 1024),
               "OpenMP threads (0: automatic, 1 for small runs, else the cores idle at start); "
               "never changes the results");
-    s.real("checkpoint-every", &RunArgs::checkpoint_every, 0.0, fdem::Range::at_least(0.0),
+    s.real("checkpoint-every", &RunArgs::checkpoint_every, fdem::Range::at_least(0.0),
            "simulated time between checkpoints to <dir>/checkpoint.h5 (0: none); "
            "`solver resume <dir>` continues from the last one")
         .metavar("seconds");
@@ -58,13 +58,13 @@ struct ResumeArgs {
              "output directory of the run to continue (holds checkpoint.h5)")
         .positional()
         .metavar("dir");
-    s.string("checkpoint", &ResumeArgs::checkpoint, "",
+    s.string("checkpoint", &ResumeArgs::checkpoint,
              "checkpoint file to continue from (default <dir>/checkpoint.h5; e.g. "
              "<dir>/last_good.h5 after a divergence)")
         .metavar("file");
-    s.integer("threads", &ResumeArgs::threads, 0, fdem::Range::closed(0, 1024),
+    s.integer("threads", &ResumeArgs::threads, fdem::Range::closed(0, 1024),
               "OpenMP threads (0: automatic); never changes the results");
-    s.real("checkpoint-every", &ResumeArgs::checkpoint_every, 0.0, fdem::Range::at_least(0.0),
+    s.real("checkpoint-every", &ResumeArgs::checkpoint_every, fdem::Range::at_least(0.0),
            "simulated time between further checkpoints (0: none)")
         .metavar("seconds");
   }
@@ -77,8 +77,7 @@ struct CheckArgs {
     s.string("case", &CheckArgs::case_file, fdem::required, "case file (YAML)")
         .positional()
         .metavar("case.yaml");
-    s.strings("set", &CheckArgs::set, {},
-              "override a case-file key: section.key=value (repeatable)")
+    s.strings("set", &CheckArgs::set, "override a case-file key: section.key=value (repeatable)")
         .metavar("key=value");
   }
 };

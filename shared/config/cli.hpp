@@ -7,12 +7,15 @@
 //   struct CookOptions {
 //     std::string shell, output;
 //     double radius_mean = 0, radius_spread = 0;
+//     double volume_fraction = 0.62;
 //     std::int64_t seed = 0;
 //     static void declare(fdem::Section<CookOptions>& s) {
 //       s.string("shell", &CookOptions::shell, fdem::required, "closed shell (STL/OBJ/OFF)")
 //           .metavar("file");
 //       s.real("radius_mean", &CookOptions::radius_mean, fdem::required,
 //              fdem::Range::positive(), "mean sphere radius [m]");
+//       s.real("volume_fraction", &CookOptions::volume_fraction,   // default 0.62
+//              fdem::Range::closed(0.05, 0.64), "target bulk volume fraction");
 //       s.string("output", &CookOptions::output, fdem::required, "packing file (.h5)")
 //           .short_name('o');
 //       ...

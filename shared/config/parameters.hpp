@@ -1,24 +1,32 @@
 #pragma once
 // Declared parameters: case-file sections and command-line options described
-// once, with kind, default (or "required"), range and help for every key
-// (in the manner of deal.II's ParameterHandler declare/parse, MFEM's PrintOptions).
+// once, with kind, default (or "required"), range and help for every key (in
+// the manner of deal.II's ParameterHandler declare/parse and ParameterAcceptor,
+// MFEM's OptionsParser).
 //
 // A section is a plain struct with a static declare function binding keys to
-// its members:
+// its members. A key's default is the member's initial value: the declaration
+// reads it from a value-initialised struct (`T{}.*member`), so it is written
+// once, in the struct:
 //
 //   struct TimeSection {
-//     double end_time;
-//     double safety;
-//     std::string integrator;
+//     double end_time = 0;
+//     double safety = 0.8;
+//     std::string integrator = "central_difference";
 //     static void declare(fdem::Section<TimeSection>& s) {
-//       s.real("end_time", &TimeSection::end_time, 1e-3, fdem::Range::positive(),
-//              "simulated time [s]");
-//       s.real("safety", &TimeSection::safety, 0.8, fdem::Range::left_open(0, 1),
+//       s.real("end_time", &TimeSection::end_time, fdem::required,
+//              fdem::Range::positive(), "simulated time [s]");
+//       s.real("safety", &TimeSection::safety, fdem::Range::left_open(0, 1),
 //              "dt = safety * min(dt_FE, dt_DE)");
-//       s.choice("integrator", &TimeSection::integrator, "central_difference",
-//                {"central_difference"}, "time integration scheme");
+//       s.choice("integrator", &TimeSection::integrator, {"central_difference"},
+//                "time integration scheme");
 //     }
 //   };
+//
+// Every kind also takes an explicit default after the member
+// (`s.real("safety", &TimeSection::safety, 0.8, range, help)`), for a default
+// that differs from the member's initial value; `fdem::required` in that place
+// makes the key required (no default).
 //
 // A case file is the same thing one level up: a struct whose declare binds its
 // sections (`s.section("time", &Case::time, fdem::required, "...")`) and lists
@@ -50,8 +58,9 @@
 //   double; strings a generic YAML reader would take for a number, boolean or
 //   null are quoted. YAML merge keys (`<<: *base`) are not supported by
 //   yaml-cpp 0.7 and are reported as unknown keys.
-// - The declared struct must be default-constructible; `declare` runs once per
-//   type (function-local static), so it must not depend on runtime state.
+// - The declared struct must be default-constructible (the defaults of keys
+//   declared without one are read from `T{}`); `declare` runs once per type
+//   (function-local static), so it must not depend on runtime state.
 
 #include <array>
 #include <cstddef>
@@ -199,6 +208,13 @@ class Section {
 public:
   explicit Section(SectionSpec& spec) : spec_(&spec) {}
 
+  // Each kind comes in three forms: without a default (the key defaults to the
+  // member's value in a value-initialised T, `T{}.*m`), with an explicit
+  // default, and with fdem::required (the key must be given).
+
+  KeyHandle real(std::string name, double T::*m, Range range, std::string help) {
+    return add_real(std::move(name), m, Value(initial(m)), range, std::move(help));
+  }
   KeyHandle real(std::string name, double T::*m, double def, Range range, std::string help) {
     return add_real(std::move(name), m, Value(def), range, std::move(help));
   }
@@ -206,6 +222,12 @@ public:
     return add_real(std::move(name), m, std::nullopt, range, std::move(help));
   }
 
+  template <class I>
+  requires(std::is_integral_v<I> && !std::is_same_v<I, bool>) KeyHandle
+      integer(std::string name, I T::*m, Range range, std::string help) {
+    return add_integer(std::move(name), m, Value(static_cast<std::int64_t>(initial(m))), range,
+                       std::move(help));
+  }
   template <class I>
   requires(std::is_integral_v<I> && !std::is_same_v<I, bool>) KeyHandle
       integer(std::string name, I T::*m, std::int64_t def, Range range, std::string help) {
@@ -217,6 +239,9 @@ public:
     return add_integer(std::move(name), m, std::nullopt, range, std::move(help));
   }
 
+  KeyHandle boolean(std::string name, bool T::*m, std::string help) {
+    return boolean(std::move(name), m, initial(m), std::move(help));
+  }
   KeyHandle boolean(std::string name, bool T::*m, bool def, std::string help) {
     Key k = base(std::move(name), Kind::boolean, Value(def), std::move(help));
     k.set = [m](void* o, const Value& v) { obj(o).*m = std::get<bool>(v); };
@@ -224,6 +249,9 @@ public:
     return KeyHandle(spec_->add(std::move(k)));
   }
 
+  KeyHandle string(std::string name, std::string T::*m, std::string help) {
+    return add_string(std::move(name), m, Value(initial(m)), std::move(help));
+  }
   KeyHandle string(std::string name, std::string T::*m, std::string def, std::string help) {
     return add_string(std::move(name), m, Value(std::move(def)), std::move(help));
   }
@@ -231,6 +259,10 @@ public:
     return add_string(std::move(name), m, std::nullopt, std::move(help));
   }
 
+  KeyHandle choice(std::string name, std::string T::*m, std::vector<std::string> choices,
+                   std::string help) {
+    return add_choice(std::move(name), m, Value(initial(m)), std::move(choices), std::move(help));
+  }
   KeyHandle choice(std::string name, std::string T::*m, std::string def,
                    std::vector<std::string> choices, std::string help) {
     return add_choice(std::move(name), m, Value(std::move(def)), std::move(choices),
@@ -241,6 +273,13 @@ public:
     return add_choice(std::move(name), m, std::nullopt, std::move(choices), std::move(help));
   }
   // A choice stored as an enum: {{"central_difference", Integrator::central_difference}, ...}.
+  template <class E>
+  requires std::is_enum_v<E> KeyHandle choice(std::string name, E T::*m,
+                                              std::vector<std::pair<std::string, E>> choices,
+                                              std::string help) {
+    return add_enum(std::move(name), m, std::optional<E>(initial(m)), std::move(choices),
+                    std::move(help));
+  }
   template <class E>
   requires std::is_enum_v<E> KeyHandle choice(std::string name, E T::*m, E def,
                                               std::vector<std::pair<std::string, E>> choices,
@@ -256,6 +295,12 @@ public:
 
   // Three reals; V is anything with v[0..2] as double (Eigen::Vector3d, std::array<double, 3>).
   template <class V>
+  KeyHandle vec3(std::string name, V T::*m, Range range, std::string help) {
+    const V v = initial(m);
+    return add_vec3(std::move(name), m, Value(std::vector<double>{v[0], v[1], v[2]}), range,
+                    std::move(help));
+  }
+  template <class V>
   KeyHandle vec3(std::string name, V T::*m, std::array<double, 3> def, Range range,
                  std::string help) {
     return add_vec3(std::move(name), m, Value(std::vector<double>(def.begin(), def.end())), range,
@@ -266,6 +311,9 @@ public:
     return add_vec3(std::move(name), m, std::nullopt, range, std::move(help));
   }
 
+  KeyHandle reals(std::string name, std::vector<double> T::*m, Range range, std::string help) {
+    return add_reals(std::move(name), m, Value(initial(m)), range, std::move(help));
+  }
   KeyHandle reals(std::string name, std::vector<double> T::*m, std::vector<double> def, Range range,
                   std::string help) {
     return add_reals(std::move(name), m, Value(std::move(def)), range, std::move(help));
@@ -275,6 +323,9 @@ public:
     return add_reals(std::move(name), m, std::nullopt, range, std::move(help));
   }
 
+  KeyHandle strings(std::string name, std::vector<std::string> T::*m, std::string help) {
+    return add_strings(std::move(name), m, Value(initial(m)), std::move(help));
+  }
   KeyHandle strings(std::string name, std::vector<std::string> T::*m, std::vector<std::string> def,
                     std::string help) {
     return add_strings(std::move(name), m, Value(std::move(def)), std::move(help));
@@ -307,6 +358,12 @@ public:
 private:
   static T& obj(void* o) { return *static_cast<T*>(o); }
   static const T& obj(const void* o) { return *static_cast<const T*>(o); }
+
+  // The member's value in a value-initialised T: a key's default when none is given.
+  template <class M>
+  static M initial(M T::*m) {
+    return T{}.*m;
+  }
 
   static Key base(std::string name, Kind kind, std::optional<Value> def, std::string help) {
     Key k;

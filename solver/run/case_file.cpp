@@ -6,47 +6,42 @@ namespace fdem {
 
 void NotchedPlateSection::declare(Section<NotchedPlateSection>& s) {
   using S = NotchedPlateSection;
-  s.real("length", &S::length, 3.0, Range::positive(), "x, the loading direction [m]");
-  s.real("width", &S::width, 1.0, Range::positive(), "y [m]");
-  s.real("thickness", &S::thickness, 0.1, Range::positive(), "z [m]");
-  s.real("notch_depth", &S::notch_depth, 0.1, Range::positive(),
-         "along y from each notched edge [m]");
-  s.real("notch_width", &S::notch_width, 0.02, Range::positive(),
-         "along x, centred on length/2 [m]");
-  s.boolean("both_edges", &S::both_edges, true, "notches on both edges (false: one, from y = 0)");
-  s.real("element_size", &S::element_size, 0.1, Range::positive(),
-         "cell size away from the notch [m]");
-  s.real("notch_element_size", &S::notch_element_size, 0.1, Range::positive(),
+  s.real("length", &S::length, Range::positive(), "x, the loading direction [m]");
+  s.real("width", &S::width, Range::positive(), "y [m]");
+  s.real("thickness", &S::thickness, Range::positive(), "z [m]");
+  s.real("notch_depth", &S::notch_depth, Range::positive(), "along y from each notched edge [m]");
+  s.real("notch_width", &S::notch_width, Range::positive(), "along x, centred on length/2 [m]");
+  s.boolean("both_edges", &S::both_edges, "notches on both edges (false: one, from y = 0)");
+  s.real("element_size", &S::element_size, Range::positive(), "cell size away from the notch [m]");
+  s.real("notch_element_size", &S::notch_element_size, Range::positive(),
          "cell size at the notch faces [m]");
-  s.integer("layers", &S::layers, 1, Range::closed(1, 1000), "cells through the thickness");
+  s.integer("layers", &S::layers, Range::closed(1, 1000), "cells through the thickness");
 }
 
 void KalthoffSection::declare(Section<KalthoffSection>& s) {
   using S = KalthoffSection;
-  s.real("length", &S::length, 0.1, Range::positive(), "x, from the impacted edge [m]");
-  s.real("height", &S::height, 0.1, Range::positive(), "y, from the symmetry plane [m]");
-  s.real("thickness", &S::thickness, 0.009, Range::positive(), "z [m]");
-  s.real("notch_offset", &S::notch_offset, 0.025, Range::positive(),
-         "y of the notch centre line [m]");
-  s.real("notch_length", &S::notch_length, 0.05, Range::positive(), "x of the notch tip [m]");
-  s.real("notch_width", &S::notch_width, 0.001, Range::positive(), "slot width along y [m]");
-  s.real("element_size", &S::element_size, 0.005, Range::positive(),
-         "cell size away from the notch [m]");
-  s.real("notch_element_size", &S::notch_element_size, 0.005, Range::positive(),
+  s.real("length", &S::length, Range::positive(), "x, from the impacted edge [m]");
+  s.real("height", &S::height, Range::positive(), "y, from the symmetry plane [m]");
+  s.real("thickness", &S::thickness, Range::positive(), "z [m]");
+  s.real("notch_offset", &S::notch_offset, Range::positive(), "y of the notch centre line [m]");
+  s.real("notch_length", &S::notch_length, Range::positive(), "x of the notch tip [m]");
+  s.real("notch_width", &S::notch_width, Range::positive(), "slot width along y [m]");
+  s.real("element_size", &S::element_size, Range::positive(), "cell size away from the notch [m]");
+  s.real("notch_element_size", &S::notch_element_size, Range::positive(),
          "cell size at the notch tip and flanks [m]");
-  s.integer("layers", &S::layers, 2, Range::closed(1, 1000), "cells through the thickness");
+  s.integer("layers", &S::layers, Range::closed(1, 1000), "cells through the thickness");
 }
 
 void MeshSection::declare(Section<MeshSection>& s) {
-  s.choice("source", &MeshSection::source, "box", {"box", "file", "notched_plate", "kalthoff"},
+  s.choice("source", &MeshSection::source, {"box", "file", "notched_plate", "kalthoff"},
            "box: a structured block; file: a Gmsh mesh; notched_plate: the paper's Figure 19 "
            "specimen; kalthoff: the Kalthoff-Winkler half plate (Table 4)");
-  s.string("file", &MeshSection::file, "", "file: Gmsh .msh (v2 or v4), relative to the case file");
-  s.vec3("lo", &MeshSection::lo, {0, 0, 0}, Range::any(), "box: lower corner [m]");
-  s.vec3("hi", &MeshSection::hi, {1, 1, 1}, Range::any(), "box: upper corner [m]");
-  s.vec3("cells", &MeshSection::cells, {1, 1, 1}, Range::closed(1, 1e4),
+  s.string("file", &MeshSection::file, "file: Gmsh .msh (v2 or v4), relative to the case file");
+  s.vec3("lo", &MeshSection::lo, Range::any(), "box: lower corner [m]");
+  s.vec3("hi", &MeshSection::hi, Range::any(), "box: upper corner [m]");
+  s.vec3("cells", &MeshSection::cells, Range::closed(1, 1e4),
          "box: elements along x, y, z (whole numbers)");
-  s.choice("element", &MeshSection::element, "H8", {"H8", "T4"},
+  s.choice("element", &MeshSection::element, {"H8", "T4"},
            "box and generators: hexahedra, or each hexahedron split into 6 tetrahedra");
   s.section("notched_plate", &MeshSection::notched_plate, "notched_plate: its dimensions");
   s.section("kalthoff", &MeshSection::kalthoff, "kalthoff: its dimensions");
@@ -62,44 +57,42 @@ void MaterialSection::declare(Section<MaterialSection>& s) {
 
 void TimeSection::declare(Section<TimeSection>& s) {
   s.real("end_time", &TimeSection::end_time, required, Range::positive(), "simulated time [s]");
-  s.real("safety", &TimeSection::safety, 0.5, Range::left_open(0, 1),
+  s.real("safety", &TimeSection::safety, Range::left_open(0, 1),
          "dt = safety * min(dt_FE, dt_DE), both guaranteed-stable bounds");
 }
 
 void DeSection::declare(Section<DeSection>& s) {
-  s.choice("initial_region", &DeSection::initial_region, "none", {"none", "all", "box"},
+  s.choice("initial_region", &DeSection::initial_region, {"none", "all", "box"},
            "elements replaced by DEs from the start: none, all, or those whose centroid is in "
            "[region_lo, region_hi]");
-  s.vec3("region_lo", &DeSection::region_lo, {0, 0, 0}, Range::any(),
-         "box region: lower corner [m]");
-  s.vec3("region_hi", &DeSection::region_hi, {0, 0, 0}, Range::any(),
-         "box region: upper corner [m]");
-  s.real("radius_mean", &DeSection::radius_mean, 0, Range::non_negative(),
+  s.vec3("region_lo", &DeSection::region_lo, Range::any(), "box region: lower corner [m]");
+  s.vec3("region_hi", &DeSection::region_hi, Range::any(), "box region: upper corner [m]");
+  s.real("radius_mean", &DeSection::radius_mean, Range::non_negative(),
          "mean DE radius [m]; required when there are DEs");
-  s.real("radius_spread", &DeSection::radius_spread, 0.25, Range::closed(0, 2),
+  s.real("radius_spread", &DeSection::radius_spread, Range::closed(0, 2),
          "relative radius spread (must match the calibration recipe)");
-  s.choice("radius_distribution", &DeSection::radius_distribution, "uniform",
+  s.choice("radius_distribution", &DeSection::radius_distribution,
            {"uniform", "normal", "lognormal"}, "radius law (must match the calibration recipe)");
-  s.integer("seed", &DeSection::seed, 1, Range::non_negative(), "packing seed");
-  s.string("recipe", &DeSection::recipe, "default", "calibration recipe name (calibrate --recipe)");
-  s.string("calibration_cache", &DeSection::calibration_cache, "../calibrations.h5",
+  s.integer("seed", &DeSection::seed, Range::non_negative(), "packing seed");
+  s.string("recipe", &DeSection::recipe, "calibration recipe name (calibrate --recipe)");
+  s.string("calibration_cache", &DeSection::calibration_cache,
            "calibration cache file, relative to the case file");
-  s.real("nu_mu", &DeSection::nu_mu, 0.3, Range::open(-1, 0.5), "beam Poisson ratio nu_mu");
-  s.choice("failure", &DeSection::failure, "none", {"none", "axial_strain", "beam_stress"},
+  s.real("nu_mu", &DeSection::nu_mu, Range::open(-1, 0.5), "beam Poisson ratio nu_mu");
+  s.choice("failure", &DeSection::failure, {"none", "axial_strain", "beam_stress"},
            "beam failure law (eq. 47 / 49)");
-  s.real("failure_threshold", &DeSection::failure_threshold, -1, Range::any(),
+  s.real("failure_threshold", &DeSection::failure_threshold, Range::any(),
          "failure threshold (strain, or stress in Pa); < 0: the calibrated failure strain");
-  s.boolean("contact", &DeSection::contact, true, "contact between DEs without an intact beam");
-  s.boolean("lever_arm", &DeSection::lever_arm, true,
+  s.boolean("contact", &DeSection::contact, "contact between DEs without an intact beam");
+  s.boolean("lever_arm", &DeSection::lever_arm,
             "couple the DE's point on the FE face (v + omega x d) instead of its centre "
             "(eq. 24 exactly: false)");
-  s.choice("coupling_point", &DeSection::coupling_point, "midpoint", {"midpoint", "face", "centre"},
+  s.choice("coupling_point", &DeSection::coupling_point, {"midpoint", "face", "centre"},
            "where a coupled DE's row reads the FE velocity: midpoint (half way from its face "
            "point X* to its centre, the FE element's field extrapolated there from X*, with the "
            "lever arm over the other half: first-order exact in the compliance of the slab "
            "between face and centre), face (at X*, eq. 24 with lever_arm: the slab is rigid) "
            "or centre (the slab follows the FE field and pries the element across)");
-  s.choice("bond_rule", &DeSection::bond_rule, "calibrated", {"calibrated", "coordination"},
+  s.choice("bond_rule", &DeSection::bond_rule, {"calibrated", "coordination"},
            "bond gap factor of the parts an extend event packs: calibrated (the calibration "
            "entry's, the rule its E_mu and r_mu were fitted with) or coordination (the largest "
            "of the regions so far, each of which reaches the recipe's mean coordination); new "
@@ -107,76 +100,75 @@ void DeSection::declare(Section<DeSection>& s) {
 }
 
 void RemeshSection::declare(Section<RemeshSection>& s) {
-  s.boolean("enabled", &RemeshSection::enabled, false,
+  s.boolean("enabled", &RemeshSection::enabled,
             "substitute FE by DE where the criterion is met during the run");
-  s.choice("criterion", &RemeshSection::criterion, "max_principal_strain",
+  s.choice("criterion", &RemeshSection::criterion,
            {"max_principal_strain", "equivalent_strain", "max_principal_stress",
             "strain_energy_density"},
            "substitution criterion, max over an element's Gauss points (eq. 48, 50)");
-  s.real("threshold", &RemeshSection::threshold, 0.0, Range::non_negative(),
+  s.real("threshold", &RemeshSection::threshold, Range::non_negative(),
          "criterion threshold (strain, Pa, or J/m^3); required > 0 when enabled");
-  s.integer("check_every", &RemeshSection::check_every, 1, Range::closed(1, 1e9),
+  s.integer("check_every", &RemeshSection::check_every, Range::closed(1, 1e9),
             "steps between criterion checks");
-  s.integer("grow_layers", &RemeshSection::grow_layers, 0, Range::closed(0, 100),
+  s.integer("grow_layers", &RemeshSection::grow_layers, Range::closed(0, 100),
             "grow each selection by this many element layers (the paper: 0)");
-  s.choice("coalescence", &RemeshSection::coalescence, "extend", {"extend", "repack"},
+  s.choice("coalescence", &RemeshSection::coalescence, {"extend", "repack"},
            "a new region touching a DE region: extend (keep the old DEs and their broken beams, "
            "pack the new elements, bond across the junction) or repack (the paper: repack the "
            "merged region, interpolate the old DE fields; loses the crack)");
-  s.choice("packing", &RemeshSection::packing, "template", {"template", "per_region"},
+  s.choice("packing", &RemeshSection::packing, {"template", "per_region"},
            "where the DEs of a new or extending part come from (repack events always pack "
            "anew): template (cut from one packing of the whole mesh made at the first event, "
            "so parts meet as inside one packing and junction beams are its bonds) or "
            "per_region (the cooker packs each part, an extension against the old DEs)");
-  s.boolean("compatibility_correction", &RemeshSection::compatibility_correction, true,
+  s.boolean("compatibility_correction", &RemeshSection::compatibility_correction,
             "sec. 5.3: move the new interface DEs where the coupling expects them");
-  s.boolean("relax_new_des", &RemeshSection::relax_new_des, true,
+  s.boolean("relax_new_des", &RemeshSection::relax_new_des,
             "with the compatibility correction: also bring the new DEs to the static "
             "equilibrium of their own beams between the coupled ones (false: keep the beam "
             "forces of the transferred state, the paper's eq. 45)");
-  s.integer("relax_depth", &RemeshSection::relax_depth, 4, Range::closed(0, 100),
+  s.integer("relax_depth", &RemeshSection::relax_depth, Range::closed(0, 100),
             "with relax_new_des, on an extension: the old DEs at the junction (an end of a "
             "junction beam, or a coupling row that changed) and those up to this many beams "
             "from them are relaxed with the new part, so the junction starts balanced "
             "without loading the old DEs behind it (0: the junction DEs only)");
-  s.integer("max_events", &RemeshSection::max_events, 1000, Range::closed(0, 1e9),
+  s.integer("max_events", &RemeshSection::max_events, Range::closed(0, 1e9),
             "stop substituting after this many events");
 }
 
 void BoundarySection::declare(Section<BoundarySection>& s) {
   s.string("name", &BoundarySection::name, required, "unique name; keys /history/reaction/<name>");
-  s.choice("kind", &BoundarySection::kind, "fixed",
-           {"fixed", "symmetry", "displacement", "velocity"},
+  s.choice("kind", &BoundarySection::kind, {"fixed", "symmetry", "displacement", "velocity"},
            "fixed: zero motion (DEs also lose rotation); symmetry: zero normal motion; "
            "displacement / velocity: the function on the components");
-  s.choice("select", &BoundarySection::select, "plane", {"plane", "box", "group", "all"},
+  s.choice("select", &BoundarySection::select, {"plane", "box", "group", "all"},
            "which FE nodes and DEs: near a plane, in a box, a mesh node group (FE only), all");
-  s.vec3("point", &BoundarySection::point, {0, 0, 0}, Range::any(), "plane: a point on it [m]");
-  s.vec3("normal", &BoundarySection::normal, {0, 0, 1}, Range::any(), "plane: its normal");
-  s.vec3("box_lo", &BoundarySection::box_lo, {0, 0, 0}, Range::any(), "box: lower corner [m]");
-  s.vec3("box_hi", &BoundarySection::box_hi, {0, 0, 0}, Range::any(), "box: upper corner [m]");
-  s.string("group", &BoundarySection::group, "", "group: physical group name of the mesh");
-  s.real("tolerance", &BoundarySection::tolerance, 0, Range::non_negative(),
+  s.vec3("point", &BoundarySection::point, Range::any(), "plane: a point on it [m]");
+  s.vec3("normal", &BoundarySection::normal, Range::any(), "plane: its normal");
+  s.vec3("box_lo", &BoundarySection::box_lo, Range::any(), "box: lower corner [m]");
+  s.vec3("box_hi", &BoundarySection::box_hi, Range::any(), "box: upper corner [m]");
+  s.string("group", &BoundarySection::group, "group: physical group name of the mesh");
+  s.real("tolerance", &BoundarySection::tolerance, Range::non_negative(),
          "plane/box distance tolerance [m] (0: 1e-9 x mesh diagonal); a DE is selected when "
          "its surface is within it, so boundary DEs one radius inside count");
-  s.strings("components", &BoundarySection::components, {"x", "y", "z"},
+  s.strings("components", &BoundarySection::components,
             "displacement/velocity/fixed: the Cartesian components (x, y, z)");
-  s.integer("axis", &BoundarySection::axis, 2, Range::closed(0, 2),
+  s.integer("axis", &BoundarySection::axis, Range::closed(0, 2),
             "symmetry: the plane's normal axis (0 x, 1 y, 2 z)");
-  s.choice("function", &BoundarySection::function, "constant",
-           {"constant", "ramp", "sinusoid", "table"}, "time function of the imposed value");
-  s.real("value", &BoundarySection::value, 0, Range::any(), "constant: the value");
-  s.real("amplitude", &BoundarySection::amplitude, 0, Range::any(),
+  s.choice("function", &BoundarySection::function, {"constant", "ramp", "sinusoid", "table"},
+           "time function of the imposed value");
+  s.real("value", &BoundarySection::value, Range::any(), "constant: the value");
+  s.real("amplitude", &BoundarySection::amplitude, Range::any(),
          "sinusoid: offset + amplitude sin(2 pi t / period + phase)");
-  s.real("period", &BoundarySection::period, 1, Range::positive(), "sinusoid: period [s]");
-  s.real("phase", &BoundarySection::phase, 0, Range::any(), "sinusoid: phase [rad]");
-  s.real("offset", &BoundarySection::offset, 0, Range::any(), "sinusoid: offset");
-  s.real("t0", &BoundarySection::t0, 0, Range::any(), "ramp: start time [s]");
-  s.real("t1", &BoundarySection::t1, 1, Range::any(), "ramp: end time [s]");
-  s.real("v0", &BoundarySection::v0, 0, Range::any(), "ramp: value up to t0");
-  s.real("v1", &BoundarySection::v1, 0, Range::any(), "ramp: value from t1");
-  s.reals("times", &BoundarySection::times, {}, Range::any(), "table: times [s], increasing");
-  s.reals("values", &BoundarySection::values, {}, Range::any(), "table: values");
+  s.real("period", &BoundarySection::period, Range::positive(), "sinusoid: period [s]");
+  s.real("phase", &BoundarySection::phase, Range::any(), "sinusoid: phase [rad]");
+  s.real("offset", &BoundarySection::offset, Range::any(), "sinusoid: offset");
+  s.real("t0", &BoundarySection::t0, Range::any(), "ramp: start time [s]");
+  s.real("t1", &BoundarySection::t1, Range::any(), "ramp: end time [s]");
+  s.real("v0", &BoundarySection::v0, Range::any(), "ramp: value up to t0");
+  s.real("v1", &BoundarySection::v1, Range::any(), "ramp: value from t1");
+  s.reals("times", &BoundarySection::times, Range::any(), "table: times [s], increasing");
+  s.reals("values", &BoundarySection::values, Range::any(), "table: values");
 }
 
 void ProbeSection::declare(Section<ProbeSection>& s) {
@@ -188,15 +180,15 @@ void ProbeSection::declare(Section<ProbeSection>& s) {
 }
 
 void OutputSection::declare(Section<OutputSection>& s) {
-  s.integer("frames", &OutputSection::frames, 20, Range::closed(0, 100000),
+  s.integer("frames", &OutputSection::frames, Range::closed(0, 100000),
             "snapshots in results.h5 over the run, besides the initial one");
-  s.integer("history_every", &OutputSection::history_every, 0, Range::closed(0, 1e12),
+  s.integer("history_every", &OutputSection::history_every, Range::closed(0, 1e12),
             "steps between history rows; 0: about 2000 rows over the run");
 }
 
 void CaseFile::declare(Section<CaseFile>& s) {
-  s.string("title", &CaseFile::title, "", "free text, stored in the results");
-  s.vec3("initial_velocity", &CaseFile::initial_velocity, {0, 0, 0}, Range::any(),
+  s.string("title", &CaseFile::title, "free text, stored in the results");
+  s.vec3("initial_velocity", &CaseFile::initial_velocity, Range::any(),
          "velocity of the whole body at t = 0 [m/s] (conditions override it where they act)");
   s.section("mesh", &CaseFile::mesh, required, "the FE mesh of the whole body");
   s.section("material", &CaseFile::material, required, "linear elastic material");

@@ -1,7 +1,8 @@
 #pragma once
 // The solver's case file (`solver run case.yaml -o out/ [--set k=v ...]`):
-// every section and key declared once with default, range and help
-// (shared/config/parameters.hpp); docs/case_file.md is generated from these
+// every section and key declared once, with range and help, in case_file.cpp
+// (shared/config/parameters.hpp); a key's default is the initial value of its
+// member below, and only there. docs/case_file.md is generated from these
 // declarations (`solver reference`).
 //
 // A run has one FE mesh for the whole body. DE regions replace sets of its elements:

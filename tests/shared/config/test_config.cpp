@@ -601,6 +601,173 @@ TEST(Declaration, NarrowIntegersKeepTheirTypeRange) {
             "n.yaml:1:4: u = 256 is out of range [0, 255]");
 }
 
+// ------------------------------------------- defaults from the members ----
+
+namespace {
+
+// Every kind declared without a default: each key's default is the member's initial value.
+struct Initialised {
+  double r = 2.5;
+  std::int64_t n = 7;
+  int small = -3;
+  bool flag = true;
+  std::string text = "abc";
+  std::string pick = "two";
+  Scheme scheme = Scheme::leapfrog;
+  Point where{1, -2, 0.5};
+  std::vector<double> xs{0.25, 4};
+  std::vector<std::string> names{"x", "z"};
+  std::string needed;
+  static void declare(fdem::Section<Initialised>& s) {
+    using I = Initialised;
+    s.real("r", &I::r, fdem::Range::positive(), "a real");
+    s.integer("n", &I::n, fdem::Range::at_least(0), "an integer");
+    s.integer("small", &I::small, fdem::Range::closed(-10, 10), "a narrow integer");
+    s.boolean("flag", &I::flag, "a flag");
+    s.string("text", &I::text, "a string");
+    s.choice("pick", &I::pick, {"one", "two", "three"}, "a choice");
+    s.choice("scheme", &I::scheme,
+             {{"central_difference", Scheme::central_difference}, {"leapfrog", Scheme::leapfrog}},
+             "an enum choice");
+    s.vec3("where", &I::where, fdem::Range::any(), "three reals");
+    s.reals("xs", &I::xs, fdem::Range::non_negative(), "reals");
+    s.strings("names", &I::names, "strings");
+    s.string("needed", &I::needed, fdem::required, "still required");
+  }
+};
+
+// The same keys with the same defaults written out in the declaration.
+struct Explicit {
+  double r = 0;
+  std::int64_t n = 0;
+  int small = 0;
+  bool flag = false;
+  std::string text, pick;
+  Scheme scheme = Scheme::central_difference;
+  Point where;
+  std::vector<double> xs;
+  std::vector<std::string> names;
+  std::string needed;
+  static void declare(fdem::Section<Explicit>& s) {
+    using E = Explicit;
+    s.real("r", &E::r, 2.5, fdem::Range::positive(), "a real");
+    s.integer("n", &E::n, 7, fdem::Range::at_least(0), "an integer");
+    s.integer("small", &E::small, -3, fdem::Range::closed(-10, 10), "a narrow integer");
+    s.boolean("flag", &E::flag, true, "a flag");
+    s.string("text", &E::text, "abc", "a string");
+    s.choice("pick", &E::pick, "two", {"one", "two", "three"}, "a choice");
+    s.choice("scheme", &E::scheme, Scheme::leapfrog,
+             {{"central_difference", Scheme::central_difference}, {"leapfrog", Scheme::leapfrog}},
+             "an enum choice");
+    s.vec3("where", &E::where, {1, -2, 0.5}, fdem::Range::any(), "three reals");
+    s.reals("xs", &E::xs, {0.25, 4}, fdem::Range::non_negative(), "reals");
+    s.strings("names", &E::names, {"x", "z"}, "strings");
+    s.string("needed", &E::needed, fdem::required, "still required");
+  }
+};
+
+struct InitialisedOutOfRange {
+  double x = -1;
+  static void declare(fdem::Section<InitialisedOutOfRange>& s) {
+    s.real("x", &InitialisedOutOfRange::x, fdem::Range::positive(), "");
+  }
+};
+struct InitialisedNotAChoice {
+  std::string c; // "" is not one of the choices
+  static void declare(fdem::Section<InitialisedNotAChoice>& s) {
+    s.choice("c", &InitialisedNotAChoice::c, {"a", "b"}, "");
+  }
+};
+struct InitialisedEnumWithoutName {
+  Scheme scheme = Scheme::leapfrog;
+  static void declare(fdem::Section<InitialisedEnumWithoutName>& s) {
+    s.choice("scheme", &InitialisedEnumWithoutName::scheme,
+             {{"central_difference", Scheme::central_difference}}, "");
+  }
+};
+struct InitialisedOutOfElementRange {
+  std::vector<double> xs{1, -1};
+  static void declare(fdem::Section<InitialisedOutOfElementRange>& s) {
+    s.reals("xs", &InitialisedOutOfElementRange::xs, fdem::Range::non_negative(), "");
+  }
+};
+
+} // namespace
+
+TEST(DefaultFromMember, EveryKindTakesTheMembersInitialValue) {
+  const fdem::SectionSpec& spec = *fdem::spec_of<Initialised>();
+  const auto def = [&](const char* name) {
+    const fdem::Key* k = spec.find(name);
+    EXPECT_NE(k, nullptr) << name;
+    EXPECT_FALSE(k->required) << name;
+    EXPECT_TRUE(k->default_value.has_value()) << name;
+    return k->default_value.value_or(fdem::Value());
+  };
+  EXPECT_EQ(def("r"), fdem::Value(2.5));
+  EXPECT_EQ(def("n"), fdem::Value(std::int64_t{7}));
+  EXPECT_EQ(def("small"), fdem::Value(std::int64_t{-3}));
+  EXPECT_EQ(def("flag"), fdem::Value(true));
+  EXPECT_EQ(def("text"), fdem::Value(std::string("abc")));
+  EXPECT_EQ(def("pick"), fdem::Value(std::string("two")));
+  EXPECT_EQ(def("scheme"), fdem::Value(std::string("leapfrog")));
+  EXPECT_EQ(def("where"), fdem::Value(std::vector<double>{1, -2, 0.5}));
+  EXPECT_EQ(def("xs"), fdem::Value(std::vector<double>{0.25, 4}));
+  EXPECT_EQ(def("names"), fdem::Value(std::vector<std::string>{"x", "z"}));
+  // The narrow member still narrows the range; required keys keep no default.
+  EXPECT_EQ(spec.find("small")->range.str(), "[-10, 10]");
+  EXPECT_TRUE(spec.find("needed")->required);
+  EXPECT_FALSE(spec.find("needed")->default_value.has_value());
+}
+
+TEST(DefaultFromMember, ParsesPrintsAndDocumentsAsAnExplicitDefault) {
+  // Absent keys take the initial values, also over a struct that starts elsewhere.
+  const Initialised a = fdem::parse_case_text<Initialised>("needed: yes", "i.yaml");
+  EXPECT_EQ(a.r, 2.5);
+  EXPECT_EQ(a.n, 7);
+  EXPECT_EQ(a.small, -3);
+  EXPECT_TRUE(a.flag);
+  EXPECT_EQ(a.text, "abc");
+  EXPECT_EQ(a.pick, "two");
+  EXPECT_EQ(a.scheme, Scheme::leapfrog);
+  EXPECT_EQ(a.where, Point(1, -2, 0.5));
+  EXPECT_EQ(a.xs, (std::vector<double>{0.25, 4}));
+  EXPECT_EQ(a.names, (std::vector<std::string>{"x", "z"}));
+  EXPECT_EQ(input_error([] { fdem::parse_case_text<Initialised>("r: 1", "i.yaml"); }),
+            "i.yaml: missing required key 'needed' at top level");
+  const Explicit e = fdem::parse_case_text<Explicit>("needed: yes", "e.yaml");
+  EXPECT_EQ(fdem::to_yaml(a), fdem::to_yaml(e));
+  EXPECT_EQ(fdem::echo_lines(a), fdem::echo_lines(e));
+  // The two declarations are the same spec: same reference, same resolved YAML of a case.
+  EXPECT_EQ(fdem::reference_markdown<Initialised>("T"), fdem::reference_markdown<Explicit>("T"));
+  const char* text = "r: 3\nscheme: central_difference\nwhere: [0, 0, 1]\nnames: []\nneeded: q";
+  EXPECT_EQ(fdem::to_yaml(fdem::parse_case_text<Initialised>(text, "i.yaml")),
+            fdem::to_yaml(fdem::parse_case_text<Explicit>(text, "e.yaml")));
+  // defaults<T>() of a struct declared from its members is the struct as initialised.
+  Initialised fresh{};
+  fresh.needed = "q";
+  Initialised filled = fdem::defaults<Initialised>();
+  filled.needed = "q";
+  EXPECT_EQ(fdem::to_yaml(filled), fdem::to_yaml(fresh));
+}
+
+TEST(DefaultFromMember, AnInvalidInitialValueIsADeclarationError) {
+  EXPECT_THROW(fdem::defaults<InitialisedOutOfRange>(), std::logic_error);
+  EXPECT_THROW(fdem::defaults<InitialisedNotAChoice>(), std::logic_error);
+  EXPECT_THROW(fdem::defaults<InitialisedEnumWithoutName>(), std::logic_error);
+  EXPECT_THROW(fdem::defaults<InitialisedOutOfElementRange>(), std::logic_error);
+}
+
+TEST(DefaultFromMember, CommandLineHelpShowsTheInitialValue) {
+  Initialised o;
+  fdem::CommandLine cli("prog", "test program");
+  cli.options(o);
+  const std::string h = cli.help();
+  for (const char* part : {"default 2.5; range (0, inf)", "default 7; range [0, inf)",
+                           "flag, default on (--no-flag turns it off)", "default abc",
+                           "default two", "default leapfrog", "default [1, -2, 0.5]"})
+    EXPECT_NE(h.find(part), std::string::npos) << part << "\n" << h;
+}
+
 // ------------------------------------------------------------------ CLI ----
 
 namespace {
