@@ -1,5 +1,5 @@
 #pragma once
-// The calibrate program as a library call (DESIGN.md §4, issue 6):
+// The calibrate program as a library call:
 //
 //   calibrate --E 200e9 --nu 0.3 [--recipe NAME] [--cache data/calibrations.h5] [--json]
 //   calibrate --list [--cache FILE]            keys in the cache
@@ -20,6 +20,8 @@
 
 namespace fdem::calibration {
 
+// The command-line options; each member's initial value is its option's default (declare()
+// in calibrate.cpp takes it from here).
 struct CalibrateOptions {
   double E = 0.0;   // target Young's modulus (Pa); 0: not given
   double nu = -1.0; // target Poisson ratio; −1: not given

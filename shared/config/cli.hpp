@@ -2,17 +2,20 @@
 // Command lines declared like case-file sections (parameters.hpp): a program's
 // options are a struct with `static void declare(fdem::Section<T>&)`, so each
 // option has a kind, a default or `fdem::required`, a range and help text, and
-// `--help` is generated from the same declaration (DESIGN.md §4).
+// `--help` is generated from the same declaration.
 //
 //   struct CookOptions {
 //     std::string shell, output;
 //     double radius_mean = 0, radius_spread = 0;
+//     double volume_fraction = 0.62;
 //     std::int64_t seed = 0;
 //     static void declare(fdem::Section<CookOptions>& s) {
 //       s.string("shell", &CookOptions::shell, fdem::required, "closed shell (STL/OBJ/OFF)")
 //           .metavar("file");
 //       s.real("radius_mean", &CookOptions::radius_mean, fdem::required,
 //              fdem::Range::positive(), "mean sphere radius [m]");
+//       s.real("volume_fraction", &CookOptions::volume_fraction,   // default 0.62
+//              fdem::Range::closed(0.05, 0.64), "target bulk volume fraction");
 //       s.string("output", &CookOptions::output, fdem::required, "packing file (.h5)")
 //           .short_name('o');
 //       ...
