@@ -17,13 +17,14 @@ packages=(
   libgmsh-dev              # reading .msh volume meshes
   libbenchmark-dev         # bench/
   libomp-dev               # OpenMP runtime headers (GCC uses libgomp)
+  python3-h5py python3-numpy  # scripts/compare_results.py (a CTest runs it with /usr/bin/python3)
 )
 # `install-deps.sh --figures`: also what the plotting scripts need (scripts/plot_*.py,
-# run with /usr/bin/python3).
+# run with /usr/bin/python3; h5py and numpy are in the list above).
 # `--fuzz`: clang and its libFuzzer/sanitizer runtimes (scripts/fuzz.sh).
 for arg in "$@"; do
   case "$arg" in
-  --figures) packages+=(python3-h5py python3-numpy python3-matplotlib) ;;
+  --figures) packages+=(python3-matplotlib) ;;
   --fuzz) packages+=(clang libclang-rt-14-dev) ;;
   *) echo "install-deps: unknown option '$arg' (allowed: --figures, --fuzz)" >&2; exit 2 ;;
   esac

@@ -1,0 +1,38 @@
+# Runs the solver on a case into a scratch directory, then compares its output with
+# stored reference results (scripts/compare_results.py). ctest calls it as
+#   cmake -DSOLVER=<solver> -DCASE=<case.yaml> -DOUT=<scratch dir> -DREFERENCE=<dir>
+#         -DPYTHON=<python3> -DCOMPARE=<compare_results.py> [-DRTOL=<x>] -P compare_reference.cmake
+# RTOL empty or unset: bitwise comparison.
+foreach(var SOLVER CASE OUT REFERENCE PYTHON COMPARE)
+  if(NOT DEFINED ${var} OR "${${var}}" STREQUAL "")
+    message(FATAL_ERROR "compare_reference.cmake: -D${var}=... is required")
+  endif()
+endforeach()
+
+# A run that fails before it finishes leaves the previous results of its directory in
+# place: start from an empty directory so that only this run's results are compared.
+file(REMOVE_RECURSE "${OUT}")
+file(MAKE_DIRECTORY "${OUT}")
+set(log "${OUT}/solver.log")
+execute_process(COMMAND "${SOLVER}" run "${CASE}" -o "${OUT}" --threads 1
+                RESULT_VARIABLE rc OUTPUT_FILE "${log}" ERROR_FILE "${log}")
+if(NOT rc STREQUAL "0")
+  file(READ "${log}" text)
+  string(LENGTH "${text}" n)
+  if(n GREATER 4000)
+    math(EXPR from "${n} - 4000")
+    string(SUBSTRING "${text}" ${from} -1 text)
+  endif()
+  message(FATAL_ERROR "solver run ${CASE} exited with '${rc}'; end of ${log}:\n${text}")
+endif()
+
+set(tolerance)
+if(DEFINED RTOL AND NOT RTOL STREQUAL "")
+  set(tolerance --rtol "${RTOL}")
+endif()
+execute_process(COMMAND "${PYTHON}" "${COMPARE}" "${REFERENCE}" "${OUT}" ${tolerance}
+                RESULT_VARIABLE rc)
+if(NOT rc STREQUAL "0")
+  message(FATAL_ERROR "compare_results.py ${REFERENCE} ${OUT} ${tolerance} exited with '${rc}' "
+                      "(1: the results differ from the reference, 2: bad input)")
+endif()
