@@ -2,7 +2,7 @@
 """Compares the results of two solver runs, to show that a change of the code left them
 the same (bitwise by default).
 
-usage: scripts/compare_results.py A B [--rtol X]
+usage: scripts/compare_results.py A B [--rtol X | --scaled-rtol X]
 
 A and B are output directories of `solver run` (each holds results.h5 and summary.json).
 
@@ -10,7 +10,7 @@ What is compared:
   results.h5    the same set of groups and datasets in both; every dataset with the same
                 shape and dtype and the same values; every attribute of every object
                 (the root's included: version, config, seed, format, format_version,
-                the frames' time) with the same value.
+                the frames' time) with the same shape, HDF5 type and value.
   summary.json  the same keys (nested objects and arrays included), every number and
                 every string equal.
 results.xdmf is not compared: it is written from results.h5 and holds nothing else.
@@ -28,20 +28,30 @@ of the same binary on the same input and say nothing of the results:
 `version` in summary.json and in results.h5 is the project's version number (CMake's
 PROJECT_VERSION, e.g. "0.1.0"), with no git hash in it, so it is compared like any
 other string: a difference there means the two binaries were built from sources that
-declare different versions.
+declare different versions. Likewise the root attribute `config` (the resolved case
+file) is compared: a new case-file key shows up there even when the numbers agree.
 
-Equality: by default values must be bitwise equal (floating-point numbers compared by
-their bit patterns, so -0.0 differs from 0.0 and NaNs must have the same bits). With
---rtol X, two floating-point numbers a and b are equal when |a - b| <= X * max(|a|, |b|),
-NaN equals NaN, an infinity equals only the same infinity (--rtol 0 is thus exact
-value equality). Integers, booleans and strings are always compared exactly; in
-summary.json, where every number is a JSON number, two integers (counts, steps, the
-seed) are compared exactly, any other pair of numbers as floating-point numbers.
+Equality of floating-point values:
+  default          bitwise: the same bit patterns (so -0.0 differs from 0.0 and NaNs
+                   must have the same bits);
+  --rtol X         element by element: |a - b| <= X * max(|a|, |b|); NaN equals NaN, an
+                   infinity only the same infinity (--rtol 0 is exact value equality);
+  --scaled-rtol X  relative to the dataset: |a - b| <= X * m, m the largest finite
+                   |value| of that dataset (or attribute, or summary.json array) in A and
+                   B together; NaN and infinities as with --rtol. For values that sit at
+                   round-off level around zero (a displacement across a symmetry plane,
+                   an energy residual at the start) the element-wise relative difference
+                   is meaningless (1e-20 against -1e-20 is a relative difference of 2),
+                   while their difference is still small against the dataset's scale.
+Integers, booleans and strings are always compared exactly; in summary.json, where
+every number is a JSON number, two integers (counts, steps, the seed) are compared
+exactly, any other pair of numbers as floating-point numbers.
 
-Output: one line per difference (the file and path, and for values the number of
-differing elements, the worst absolute and relative difference and the index of the
-worst one), then a verdict line. Exit status: 0 equal, 1 different, 2 bad input (a
-directory or file missing, results.h5 not an HDF5 file, summary.json not JSON), with
+Output: one line per difference: the file and path and, for values, how many elements
+differ, the worst absolute difference, the worst element-wise relative difference and
+the worst difference relative to the dataset's largest |value| (each with the index
+where it occurs), then a verdict line. Exit status: 0 equal, 1 different, 2 bad input
+(a directory or file missing, results.h5 not an HDF5 file, summary.json not JSON), with
 one line on stderr saying which.
 
 Uses the Debian python3-h5py / numpy (run with /usr/bin/python3).
@@ -50,7 +60,6 @@ import argparse
 import json
 import math
 import os
-import struct
 import sys
 
 import h5py
@@ -71,6 +80,16 @@ class BadInput(Exception):
     pass
 
 
+class Tolerance:
+    """kind: "bitwise", "rtol" or "scaled-rtol"; x: the tolerance (unused when bitwise)."""
+
+    def __init__(self, kind="bitwise", x=0.0):
+        self.kind, self.x = kind, x
+
+    def __str__(self):
+        return "bitwise" if self.kind == "bitwise" else f"{self.kind} {self.x:g}"
+
+
 class Report:
     def __init__(self):
         self.differences = 0
@@ -82,6 +101,11 @@ class Report:
 
 
 # ---------------------------------------------------------------- value comparison
+
+
+def short(v, limit=100):
+    text = repr(v)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def text_difference(a, b):
@@ -99,59 +123,63 @@ def text_difference(a, b):
     return f"{len(la)} lines vs {len(lb)} lines (one is the start of the other)"
 
 
-def short(v, limit=100):
-    text = repr(v)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+def fmt_index(shape, flat):
+    if not shape:
+        return ""
+    idx = np.unravel_index(flat, shape)
+    return " at (" + ", ".join(str(int(i)) for i in idx) + ")"
 
 
-def _fmt_index(idx):
-    return "(" + ", ".join(str(int(i)) for i in idx) + ")" if len(idx) != 1 else f"({int(idx[0])})"
-
-
-def compare_float_arrays(a, b, rtol):
-    """Compares two float arrays of one shape. Returns None if equal, else a text."""
+def compare_float_arrays(a, b, tol):
+    """Two float arrays of one shape and dtype. Returns None if equal, else a text."""
     a = np.asarray(a)
     b = np.asarray(b)
-    if rtol is None:
-        # Bitwise: the same bit patterns (compared as unsigned integers of the same size).
-        ua = np.ascontiguousarray(a).view(np.dtype(f"u{a.dtype.itemsize}"))
-        ub = np.ascontiguousarray(b).view(np.dtype(f"u{b.dtype.itemsize}"))
+    a64, b64 = a.astype(np.float64), b.astype(np.float64)
+    finite = np.isfinite(a64) & np.isfinite(b64)
+    magnitudes = np.concatenate([np.abs(a64[np.isfinite(a64)]), np.abs(b64[np.isfinite(b64)])])
+    scale = float(magnitudes.max()) if magnitudes.size else 0.0
+    with np.errstate(invalid="ignore", over="ignore"):
+        ad = np.abs(a64 - b64)
+        pair = np.maximum(np.abs(a64), np.abs(b64))
+    if tol.kind == "bitwise":
+        # The same bit patterns (compared as unsigned integers of the same size).
+        ua = np.ascontiguousarray(a).view(np.dtype(f"u{a.dtype.itemsize}")).reshape(a.shape)
+        ub = np.ascontiguousarray(b).view(np.dtype(f"u{b.dtype.itemsize}")).reshape(b.shape)
         bad = ua != ub
     else:
-        both_nan = np.isnan(a) & np.isnan(b)
-        with np.errstate(invalid="ignore", over="ignore"):
-            same = (a == b) | both_nan
-            scale = np.maximum(np.abs(a), np.abs(b))
-            close = np.abs(a - b) <= rtol * scale
-        bad = ~(same | (close & np.isfinite(a) & np.isfinite(b)))
+        same = (a64 == b64) | (np.isnan(a64) & np.isnan(b64))
+        limit = tol.x * (pair if tol.kind == "rtol" else scale)
+        with np.errstate(invalid="ignore"):
+            close = finite & (ad <= limit)
+        bad = ~(same | close)
     n_bad = int(np.count_nonzero(bad))
     if n_bad == 0:
         return None
-    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        ad = np.abs(a.astype(np.float64) - b.astype(np.float64))
-        scale = np.maximum(np.abs(a.astype(np.float64)), np.abs(b.astype(np.float64)))
-        rd = np.where(scale > 0, ad / np.where(scale > 0, scale, 1.0), 0.0)
-    # A NaN against a number, or different infinities: an infinite difference.
-    ad = np.where(bad & ~np.isfinite(ad), np.inf, ad)
-    rd = np.where(bad & ~np.isfinite(rd), np.inf, rd)
-    ad = np.where(bad, ad, -1.0)
-    rd = np.where(bad, rd, -1.0)
-    flat = int(np.argmax(rd)) if rd.size else 0
-    idx = np.unravel_index(flat, a.shape) if a.ndim else ()
-    worst_abs = float(np.max(ad))
-    where = f" at index {_fmt_index(idx)}" if a.ndim else ""
+    # Measures over the differing elements only; a NaN against a number or different
+    # infinities count as an infinite difference.
+    ad = np.where(bad, np.where(finite, ad, np.inf), -1.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rd = np.where(pair > 0, ad / np.where(pair > 0, pair, 1.0), 0.0)
+        sd = ad / scale if scale > 0 else np.where(ad > 0, np.inf, 0.0)
+    rd = np.where(bad, np.where(finite, rd, np.inf), -1.0)
+    sd = np.where(bad, np.where(finite, sd, np.inf), -1.0)
+    ia, ir, is_ = (int(np.argmax(v)) if v.ndim else 0 for v in (ad, rd, sd))
+    worst_abs = float(ad.flat[ia])
     note = " (equal values, different bits: signed zeros or NaN payloads)" if worst_abs == 0 else ""
+    if a.ndim == 0:
+        return f"abs {worst_abs:.6g}, rel {float(rd):.6g} ({a[()]!r} vs {b[()]!r}){note}"
     return (
-        f"{n_bad} of {a.size} values differ; worst abs {worst_abs:.6g}, worst rel "
-        f"{float(rd.flat[flat]):.6g}{where} ({a.flat[flat]!r} vs {b.flat[flat]!r}){note}"
+        f"{n_bad} of {a.size} values differ; worst abs {worst_abs:.6g}{fmt_index(a.shape, ia)} "
+        f"({a.flat[ia]!r} vs {b.flat[ia]!r}), worst rel {float(rd.flat[ir]):.6g}"
+        f"{fmt_index(a.shape, ir)}, worst abs/max|value| {float(sd.flat[is_]):.6g}"
+        f"{fmt_index(a.shape, is_)} (max|value| {scale:.6g}){note}"
     )
 
 
 def compare_exact_arrays(a, b):
     a = np.asarray(a)
     b = np.asarray(b)
-    bad = a != b
-    bad = np.asarray(bad)
+    bad = np.asarray(a != b)
     n_bad = int(np.count_nonzero(bad))
     if n_bad == 0:
         return None
@@ -160,46 +188,40 @@ def compare_exact_arrays(a, b):
         if isinstance(x, (str, bytes)) and isinstance(y, (str, bytes)):
             return f"value differs ({text_difference(x, y)})"
         return f"value differs ({short(x)} vs {short(y)})"
-    flat = int(np.argmax(bad.ravel()))
-    idx = np.unravel_index(flat, a.shape)
-    text = f"{n_bad} of {a.size} values differ; first at index {_fmt_index(idx)}"
     if np.issubdtype(a.dtype, np.number) and np.issubdtype(b.dtype, np.number):
         ad = np.abs(a.astype(np.float64) - b.astype(np.float64))
-        scale = np.maximum(np.abs(a.astype(np.float64)), np.abs(b.astype(np.float64)))
-        rd = np.where(scale > 0, ad / np.where(scale > 0, scale, 1.0), 0.0)
-        worst = int(np.argmax(ad.ravel()))
-        text = (
-            f"{n_bad} of {a.size} values differ; worst abs {float(ad.flat[worst]):.6g}, "
-            f"worst rel {float(rd.flat[worst]):.6g} at index "
-            f"{_fmt_index(np.unravel_index(worst, a.shape))} "
-            f"({a.flat[worst]!r} vs {b.flat[worst]!r})"
+        pair = np.maximum(np.abs(a.astype(np.float64)), np.abs(b.astype(np.float64)))
+        rd = np.where(pair > 0, ad / np.where(pair > 0, pair, 1.0), 0.0)
+        ia, ir = int(np.argmax(ad)), int(np.argmax(rd))
+        return (
+            f"{n_bad} of {a.size} values differ; worst abs {float(ad.flat[ia]):.6g}"
+            f"{fmt_index(a.shape, ia)} ({a.flat[ia]!r} vs {b.flat[ia]!r}), worst rel "
+            f"{float(rd.flat[ir]):.6g}{fmt_index(a.shape, ir)}"
         )
-    else:
-        text += f" ({short(a.flat[flat])} vs {short(b.flat[flat])})"
-    return text
+    first = int(np.argmax(bad.ravel()))
+    return (
+        f"{n_bad} of {a.size} values differ; first{fmt_index(a.shape, first)} "
+        f"({short(a.flat[first])} vs {short(b.flat[first])})"
+    )
 
 
-def is_float_kind(dtype):
-    return dtype.kind in "fc"
-
-
-def compare_values(a, b, rtol):
-    """a, b: numpy arrays (or scalars) of one shape and dtype."""
+def compare_values(a, b, tol):
+    """a, b: numpy arrays (or scalars) of one shape and dtype, or h5py.Empty."""
     if isinstance(a, h5py.Empty) or isinstance(b, h5py.Empty):
         # A null dataspace holds no value: equal when both are null (dtypes already checked).
         return None if isinstance(a, h5py.Empty) and isinstance(b, h5py.Empty) else "null vs value"
     a = np.asarray(a)
     b = np.asarray(b)
-    if is_float_kind(a.dtype):
-        if a.dtype.kind == "c":
-            return compare_float_arrays(
-                np.stack([a.real, a.imag], axis=-1), np.stack([b.real, b.imag], axis=-1), rtol
-            )
-        return compare_float_arrays(a, b, rtol)
+    if a.dtype.kind == "f":
+        return compare_float_arrays(a, b, tol)
+    if a.dtype.kind == "c":
+        return compare_float_arrays(
+            np.stack([a.real, a.imag], axis=-1), np.stack([b.real, b.imag], axis=-1), tol
+        )
     if a.dtype.kind in "iub":
         return compare_exact_arrays(a, b)
-    # Strings (fixed or variable length), opaque and compound data: exact, element by
-    # element on their Python values or, for structured data, on their bytes.
+    # Compound and opaque data on their bytes; strings (fixed or variable length) and
+    # other objects element by element on their Python values.
     if a.dtype.fields is not None or a.dtype.kind == "V":
         return None if a.tobytes() == b.tobytes() else "values differ (compared as raw bytes)"
     return compare_exact_arrays(a, b)
@@ -254,7 +276,7 @@ def attr_value(obj, name):
     return np.asarray(v)
 
 
-def compare_attributes(path, oa, ob, rtol, rep):
+def compare_attributes(path, oa, ob, tol, rep):
     na, nb = set(oa.attrs.keys()), set(ob.attrs.keys())
     for n in sorted(na - nb):
         rep.diff(f"results.h5:{path}@{n}", "attribute only in A")
@@ -272,29 +294,28 @@ def compare_attributes(path, oa, ob, rtol, rep):
         if ia.dtype != ib.dtype:
             rep.diff(where, f"dtype {ia.dtype} vs {ib.dtype}")
             continue
-        text = compare_values(attr_value(oa, n), attr_value(ob, n), rtol)
+        text = compare_values(attr_value(oa, n), attr_value(ob, n), tol)
         if text:
             rep.diff(where, text)
 
 
-def compare_h5(fa, fb, rtol, rep):
+def compare_h5(fa, fb, tol, rep):
     objs_a, objs_b = h5_objects(fa), h5_objects(fb)
-    for label, objs, missing in (("A", objs_a, set(objs_a) - set(objs_b)),
-                                 ("B", objs_b, set(objs_b) - set(objs_a))):
+    only_a, only_b = set(objs_a) - set(objs_b), set(objs_b) - set(objs_a)
+    for label, objs, missing in (("A", objs_a, only_a), ("B", objs_b, only_b)):
         for p in sorted(missing):
             if p.rsplit("/", 1)[0] in missing:
                 continue  # inside a group already reported
-            obj = objs[p]
             below = sum(1 for q in missing if q.startswith(p + "/"))
             extra = f" ({below} objects below it)" if below else ""
-            rep.diff(f"results.h5:{p}", f"{kind(obj)} only in {label}{extra}")
+            rep.diff(f"results.h5:{p}", f"{kind(objs[p])} only in {label}{extra}")
     for p in sorted(set(objs_a) & set(objs_b)):
         oa, ob = objs_a[p], objs_b[p]
         where = f"results.h5:{p}"
         if kind(oa) != kind(ob):
             rep.diff(where, f"{kind(oa)} in A, {kind(ob)} in B")
             continue
-        compare_attributes(p, oa, ob, rtol, rep)
+        compare_attributes(p, oa, ob, tol, rep)
         if kind(oa) != "dataset":
             continue
         rep.compared["datasets"] += 1
@@ -306,7 +327,7 @@ def compare_h5(fa, fb, rtol, rep):
             continue
         if p in EXCLUDED_H5_VALUES:
             continue
-        text = compare_values(oa[()], ob[()], rtol)
+        text = compare_values(oa[()], ob[()], tol)
         if text:
             rep.diff(where, text)
 
@@ -342,32 +363,25 @@ def json_type(v):
     return "object"
 
 
-def float_bits(x):
-    return struct.pack("<d", float(x))
+def compare_json_numbers(a, b, tol):
+    """a, b: equal-length lists of JSON numbers, or two numbers. None if equal, else text."""
+    xs, ys = (a, b) if isinstance(a, list) else ([a], [b])
+    if all(isinstance(v, int) for v in xs + ys):
+        try:
+            xa, ya = np.array(xs, dtype=np.int64), np.array(ys, dtype=np.int64)
+        except OverflowError:
+            xa, ya = np.array(xs, dtype=object), np.array(ys, dtype=object)
+        return compare_exact_arrays(xa if isinstance(a, list) else xa[0],
+                                    ya if isinstance(b, list) else ya[0])
+    text = compare_float_arrays(
+        np.array(xs, dtype=np.float64) if isinstance(a, list) else np.float64(a),
+        np.array(ys, dtype=np.float64) if isinstance(b, list) else np.float64(b),
+        tol,
+    )
+    return text
 
 
-def compare_numbers(a, b, rtol):
-    """Returns None when equal, else (abs, rel) of the difference."""
-    if isinstance(a, int) and isinstance(b, int):
-        if a == b:
-            return None
-        return abs(a - b), abs(a - b) / max(abs(a), abs(b))
-    fa, fb = float(a), float(b)
-    if rtol is None:
-        if float_bits(fa) == float_bits(fb):
-            return None
-    else:
-        if fa == fb or (math.isnan(fa) and math.isnan(fb)):
-            return None
-        if math.isfinite(fa) and math.isfinite(fb) and abs(fa - fb) <= rtol * max(abs(fa), abs(fb)):
-            return None
-    if not (math.isfinite(fa) and math.isfinite(fb)):
-        return math.inf, math.inf
-    scale = max(abs(fa), abs(fb))
-    return abs(fa - fb), (abs(fa - fb) / scale if scale > 0 else 0.0)
-
-
-def compare_json(where, a, b, rtol, rep):
+def compare_json(where, a, b, tol, rep):
     ta, tb = json_type(a), json_type(b)
     if ta != tb:
         # null is how the solver writes a NaN or an infinity: a number against null differs.
@@ -379,42 +393,31 @@ def compare_json(where, a, b, rtol, rep):
         for k in sorted(set(b) - set(a)):
             rep.diff(f"{where}.{k}", "key only in B")
         for k in sorted(set(a) & set(b)):
-            compare_json(f"{where}.{k}", a[k], b[k], rtol, rep)
+            compare_json(f"{where}.{k}", a[k], b[k], tol, rep)
         return
     if ta == "array":
         if len(a) != len(b):
             rep.diff(where, f"length {len(a)} vs {len(b)}")
             return
-        worst = None
-        n_bad = 0
+        if all(json_type(v) == "number" for v in a + b):
+            rep.compared["summary values"] += len(a)
+            text = compare_json_numbers(a, b, tol) if a else None
+            if text:
+                rep.diff(where, text)
+            return
         for i, (x, y) in enumerate(zip(a, b)):
-            if json_type(x) == "number" and json_type(y) == "number":
-                rep.compared["summary values"] += 1
-                d = compare_numbers(x, y, rtol)
-                if d is not None:
-                    n_bad += 1
-                    if worst is None or d[1] > worst[1][1]:
-                        worst = (i, d, x, y)
-            else:
-                compare_json(f"{where}[{i}]", x, y, rtol, rep)
-        if n_bad:
-            i, (ad, rd), x, y = worst
-            rep.diff(
-                where,
-                f"{n_bad} of {len(a)} values differ; worst abs {ad:.6g}, worst rel {rd:.6g} "
-                f"at index ({i}) ({x!r} vs {y!r})",
-            )
+            compare_json(f"{where}[{i}]", x, y, tol, rep)
         return
     rep.compared["summary values"] += 1
     if ta == "number":
-        d = compare_numbers(a, b, rtol)
-        if d is not None:
-            rep.diff(where, f"abs {d[0]:.6g}, rel {d[1]:.6g} ({a!r} vs {b!r})")
+        text = compare_json_numbers(a, b, tol)
+        if text:
+            rep.diff(where, text)
     elif a != b:
         rep.diff(where, text_difference(a, b) if ta == "string" else f"{short(a)} vs {short(b)}")
 
 
-def compare_summary(sa, sb, rtol, rep):
+def compare_summary(sa, sb, tol, rep):
     sa = {k: v for k, v in sa.items() if k not in EXCLUDED_SUMMARY_KEYS}
     sb = {k: v for k, v in sb.items() if k not in EXCLUDED_SUMMARY_KEYS}
     for k in sorted(set(sa) - set(sb)):
@@ -422,7 +425,7 @@ def compare_summary(sa, sb, rtol, rep):
     for k in sorted(set(sb) - set(sa)):
         rep.diff(f"summary.json:{k}", "key only in B")
     for k in sorted(set(sa) & set(sb)):
-        compare_json(f"summary.json:{k}", sa[k], sb[k], rtol, rep)
+        compare_json(f"summary.json:{k}", sa[k], sb[k], tol, rep)
 
 
 # ---------------------------------------------------------------- main
@@ -430,22 +433,36 @@ def compare_summary(sa, sb, rtol, rep):
 
 def parse_args(argv):
     p = argparse.ArgumentParser(
-        description="Compare two solver output directories (results.h5 and summary.json).",
+        description="Compare two solver output directories (results.h5 and summary.json); "
+        "bitwise unless a tolerance is given.",
         epilog="Exit status: 0 equal, 1 different, 2 bad input.",
     )
     p.add_argument("a", metavar="A", help="output directory of the first run")
     p.add_argument("b", metavar="B", help="output directory of the second run")
-    p.add_argument(
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
         "--rtol",
         type=float,
-        default=None,
         metavar="X",
-        help="allow a relative difference up to X between floating-point values "
-        "(NaN equals NaN); default: bitwise equality",
+        help="floating-point values equal when |a-b| <= X*max(|a|,|b|) (NaN equals NaN)",
+    )
+    g.add_argument(
+        "--scaled-rtol",
+        type=float,
+        metavar="X",
+        help="floating-point values equal when |a-b| <= X*(largest |value| of the dataset "
+        "in A and B) (NaN equals NaN)",
     )
     args = p.parse_args(argv)
-    if args.rtol is not None and not (math.isfinite(args.rtol) and args.rtol >= 0):
-        p.error(f"--rtol {args.rtol}: must be a finite number >= 0")
+    for name, x in (("--rtol", args.rtol), ("--scaled-rtol", args.scaled_rtol)):
+        if x is not None and not (math.isfinite(x) and x >= 0):
+            p.error(f"{name} {x}: must be a finite number >= 0")
+    if args.rtol is not None:
+        args.tol = Tolerance("rtol", args.rtol)
+    elif args.scaled_rtol is not None:
+        args.tol = Tolerance("scaled-rtol", args.scaled_rtol)
+    else:
+        args.tol = Tolerance()
     return args
 
 
@@ -461,14 +478,13 @@ def main(argv):
         print(f"compare_results: bad input: {e}", file=sys.stderr)
         return 2
     with fa, fb:
-        compare_h5(fa, fb, args.rtol, rep)
-    compare_summary(sa, sb, args.rtol, rep)
-    mode = "bitwise" if args.rtol is None else f"rtol {args.rtol:g}"
+        compare_h5(fa, fb, args.tol, rep)
+    compare_summary(sa, sb, args.tol, rep)
     counted = ", ".join(f"{n} {what}" for what, n in rep.compared.items())
     if rep.differences:
-        print(f"DIFFERENT ({mode}): {rep.differences} difference(s); compared {counted}")
+        print(f"DIFFERENT ({args.tol}): {rep.differences} difference(s); compared {counted}")
         return 1
-    print(f"EQUAL ({mode}): compared {counted}; wall times excluded")
+    print(f"EQUAL ({args.tol}): compared {counted}; wall times excluded")
     return 0
 
 

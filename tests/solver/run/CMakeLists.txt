@@ -6,14 +6,33 @@ add_dependencies(test_solver_run solver)
 # Results regression: the reduced notched plate (data/cases/small/02_notched_plate.yaml:
 # nine substitution events cut from the packing template and extended against the earlier
 # DEs, beams across the junctions, broken beams) is run with one thread into test-tmp/ and
-# compared with the output stored in reference/small_02_notched_plate/ (made by the solver
-# of commit 62aae80; scripts/store_reference.py stores a run there) by
+# compared with the output stored in reference/small_02_notched_plate/ (made by the release
+# build of commit 62aae80; scripts/store_reference.py stores a run there) by
 # scripts/compare_results.py: every dataset and attribute of results.h5, every value of
 # summary.json, wall times excluded.
+#
+# Tolerance by build. The release preset's flags reproduce the reference bitwise. The
+# debug and asan builds give other bits: deterministic within each build (two asan runs
+# are bitwise equal), but the compiled arithmetic differs with the flags (-O0 / -O2
+# against -O3, no -march=x86-64-v2): the FE stable step at t = 0 (summary.json dt_fe)
+# already differs by one ulp, and the differences grow through the run, to a worst
+# |a - b| of 3.75e-8 (debug) and 2.84e-8 (asan) times the largest |value| of its dataset,
+# both in /frames/10/de/rotation at the last frame (--scaled-rtol; an element-wise
+# --rtol does not work here: values at round-off level around zero, such as the y
+# displacements across the symmetry plane, change sign). Each tolerance below is that
+# measured worst rounded up to two digits. Other flags are not measured: bitwise.
 set(FDEM_PYTHON3 /usr/bin/python3 CACHE FILEPATH
     "Python with h5py and numpy (Debian python3-h5py, python3-numpy) for scripts/*.py")
 set(reference_case small_02_notched_plate)
-set(reference_rtol "") # empty: bitwise
+string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type)
+set(build_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type}}")
+if(build_flags MATCHES "-fsanitize=address")
+  set(reference_tolerance --scaled-rtol=2.9e-8)
+elseif(build_type STREQUAL "DEBUG")
+  set(reference_tolerance --scaled-rtol=3.8e-8)
+else()
+  set(reference_tolerance "") # bitwise
+endif()
 add_test(NAME solver_reference_${reference_case}
          COMMAND ${CMAKE_COMMAND}
                  -DSOLVER=$<TARGET_FILE:solver>
@@ -22,5 +41,5 @@ add_test(NAME solver_reference_${reference_case}
                  -DREFERENCE=${CMAKE_CURRENT_SOURCE_DIR}/reference/${reference_case}
                  -DPYTHON=${FDEM_PYTHON3}
                  -DCOMPARE=${PROJECT_SOURCE_DIR}/scripts/compare_results.py
-                 -DRTOL=${reference_rtol}
+                 -DTOLERANCE=${reference_tolerance}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/compare_reference.cmake)

@@ -1,8 +1,10 @@
 # Runs the solver on a case into a scratch directory, then compares its output with
 # stored reference results (scripts/compare_results.py). ctest calls it as
 #   cmake -DSOLVER=<solver> -DCASE=<case.yaml> -DOUT=<scratch dir> -DREFERENCE=<dir>
-#         -DPYTHON=<python3> -DCOMPARE=<compare_results.py> [-DRTOL=<x>] -P compare_reference.cmake
-# RTOL empty or unset: bitwise comparison.
+#         -DPYTHON=<python3> -DCOMPARE=<compare_results.py> [-DTOLERANCE=<option>=<x>]
+#         -P compare_reference.cmake
+# TOLERANCE: compare_results.py's tolerance option with its value, one argument (e.g.
+# --scaled-rtol=1e-8); empty or unset: bitwise comparison.
 foreach(var SOLVER CASE OUT REFERENCE PYTHON COMPARE)
   if(NOT DEFINED ${var} OR "${${var}}" STREQUAL "")
     message(FATAL_ERROR "compare_reference.cmake: -D${var}=... is required")
@@ -27,8 +29,8 @@ if(NOT rc STREQUAL "0")
 endif()
 
 set(tolerance)
-if(DEFINED RTOL AND NOT RTOL STREQUAL "")
-  set(tolerance --rtol "${RTOL}")
+if(DEFINED TOLERANCE AND NOT TOLERANCE STREQUAL "")
+  set(tolerance "${TOLERANCE}")
 endif()
 execute_process(COMMAND "${PYTHON}" "${COMPARE}" "${REFERENCE}" "${OUT}" ${tolerance}
                 RESULT_VARIABLE rc)
