@@ -190,7 +190,7 @@ Options parse(int argc, char** argv) {
         throw_input("option --packing = '", value, "': allowed template, per_region");
       o.from_template = value == "template";
     } else if (key == "--coupling-point") {
-      o.row_fraction = coupling_point_fraction(value);
+      o.row_fraction = coupling_point_fraction(coupling_point_rule(value));
     } else if (key == "--radius") {
       o.radius = number(1e-6, 1.0);
     } else if (key == "--seeds") {

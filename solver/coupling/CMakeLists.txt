@@ -1,4 +1,4 @@
 # FE–DE coupling by Lagrange multipliers on interface velocities (sec. 4).
 fdem_add_library(fdem_coupling
-  SOURCES face_projection.cpp coupling_interface.cpp lagrange_coupling.cpp coupled_step.cpp
+  SOURCES coupling_interface.cpp lagrange_coupling.cpp coupled_step.cpp
   DEPS fdem_fem fdem_dem fdem_mesh fdem_geometry fdem_util Boost::headers Eigen3::Eigen)

@@ -1,7 +1,11 @@
 #include "solver/coupling/coupling_interface.hpp"
 
 #include "shared/util/error.hpp"
-#include "solver/coupling/face_projection.hpp"
+#include "solver/fem/element_locator.hpp"
+#include "solver/fem/face_projection.hpp"
+#include "solver/fem/shape_functions.hpp"
+
+#include <Eigen/Dense>
 
 #include <boost/geometry.hpp>
 #include <boost/geometry/index/rtree.hpp>
@@ -184,6 +188,54 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
                 " boundary DEs lie more than 2 radii from every face of their region (allowed "
                 "10 %): the packing does not fill the replaced elements");
   return out;
+}
+
+void extrapolate_to_centres(const VolumeMesh& mesh, CouplingInterface& iface,
+                            const MatX3d& de_reference, double fraction) {
+  if (!(fraction >= 0.0 && fraction <= 1.0))
+    throw_input("coupling extrapolation: fraction ", fraction, " of the arm (allowed 0 to 1)");
+  const int npe = nodes_per_element(mesh.type);
+  for (CouplingPoint& cp : iface.points) {
+    if (cp.fe_element < 0 || cp.fe_element >= mesh.num_elements())
+      throw_input("coupling extrapolation: DE ", cp.particle, " faces element ", cp.fe_element,
+                  " (allowed 0 to ", mesh.num_elements() - 1, ")");
+    if (cp.particle < 0 || cp.particle >= de_reference.rows())
+      throw_input("coupling extrapolation: DE ", cp.particle, " of ", de_reference.rows());
+    const ElementPoint at = local_coordinates(mesh, cp.fe_element, cp.face_point);
+    const auto n = shape_functions(mesh.type, at.xi);
+    const auto dn = shape_derivatives(mesh.type, at.xi);
+    const Point3 x = de_reference.row(cp.particle).transpose();
+    // ∇N_a·d = ∂N_a/∂ξ · J⁻¹ d.
+    const Point3 target = cp.face_point + fraction * (x - cp.face_point);
+    const Vec3 dxi = reference_jacobian(mesh, cp.fe_element, at.xi).inverse() * (target - cp.face_point);
+    cp.num_nodes = npe;
+    for (int a = 0; a < 8; ++a) {
+      const auto s = static_cast<std::size_t>(a);
+      cp.nodes[s] = a < npe ? mesh.elements(cp.fe_element, a) : -1;
+      cp.shape[s] =
+          a < npe ? n[s] + dn[s][0] * dxi[0] + dn[s][1] * dxi[1] + dn[s][2] * dxi[2] : 0.0;
+    }
+    cp.point = target;
+  }
+}
+
+double coupling_point_fraction(CouplingPointRule rule) {
+  switch (rule) {
+  case CouplingPointRule::face:
+    return 0.0;
+  case CouplingPointRule::midpoint:
+    return 0.5;
+  case CouplingPointRule::centre:
+    return 1.0;
+  }
+  return 0.5;
+}
+
+CouplingPointRule coupling_point_rule(const std::string& name) {
+  if (name == "face") return CouplingPointRule::face;
+  if (name == "midpoint") return CouplingPointRule::midpoint;
+  if (name == "centre") return CouplingPointRule::centre;
+  throw_input("coupling point '", name, "': allowed face, midpoint, centre");
 }
 
 } // namespace fdem

@@ -14,6 +14,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace fdem {
@@ -65,5 +66,24 @@ find_coupling_interface(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                         std::span<const std::uint8_t> element_active, const MatX3d& de_reference,
                         const Eigen::VectorXd& de_radius, std::span<const std::uint8_t> on_boundary,
                         bool check_unmatched = true, std::span<const Index> de_element = {});
+
+// Moves every row of `iface` from its face point X* towards its DE centre X_p (reference
+// positions `de_reference`), to X° = X* + fraction (X_p − X*): the row then reads the FE
+// velocity of fe_element extrapolated to first order from X*,
+//   v(X°) ≈ Σ_a (N_a(ξ*) + ∇N_a(ξ*)·(X° − X*)) v_a   over all of fe_element's nodes,
+// and the lever arm that LagrangeCoupling takes from the point is X° − X_p. Exact for any
+// linear field (rigid motions and uniform strains, H8 and T4). fraction 1 (the centre): the
+// DE follows the FE strain over the whole slab between face and centre; 0.5 (the solver's
+// default): the row is first-order exact in that slab's compliance (docs/coupling.md).
+// InputError if fraction is outside [0, 1], a row's fe_element is out of range or its
+// particle has no reference position.
+void extrapolate_to_centres(const VolumeMesh& mesh, CouplingInterface& iface,
+                            const MatX3d& de_reference, double fraction = 1.0);
+// Where a coupling row reads the FE field (de.coupling_point), and its fraction for
+// extrapolate_to_centres: face 0, midpoint 0.5, centre 1.
+enum class CouplingPointRule { face, midpoint, centre };
+double coupling_point_fraction(CouplingPointRule rule);
+// The rule named "face", "midpoint" or "centre"; InputError otherwise.
+CouplingPointRule coupling_point_rule(const std::string& name);
 
 } // namespace fdem

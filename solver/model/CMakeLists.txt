@@ -2,4 +2,4 @@
 # with the one topology change (replace) that remeshing events go through.
 fdem_add_library(fdem_model
   SOURCES de_set.cpp coupled_model.cpp
-  DEPS fdem_coupling fdem_fem fdem_dem fdem_remesh fdem_solver_common fdem_mesh fdem_util Eigen3::Eigen)
+  DEPS fdem_coupling fdem_fem fdem_dem fdem_solver_common fdem_mesh fdem_util Eigen3::Eigen)

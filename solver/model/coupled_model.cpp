@@ -7,7 +7,7 @@
 #include "solver/fem/central_difference.hpp"
 #include "solver/fem/deactivation.hpp"
 #include "solver/fem/fem_checkpoint.hpp"
-#include "solver/remesh/field_transfer.hpp"
+#include "solver/fem/element_locator.hpp"
 
 #include <algorithm>
 #include <limits>

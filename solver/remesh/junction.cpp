@@ -2,7 +2,7 @@
 
 #include "cooker/bonding.hpp"
 #include "shared/util/log.hpp"
-#include "solver/coupling/face_projection.hpp"
+#include "solver/fem/face_projection.hpp"
 #include "solver/remesh/field_transfer.hpp"
 
 #include <algorithm>

@@ -1,7 +1,7 @@
 #include "solver/remesh/packing_template.hpp"
 
 #include "shared/util/error.hpp"
-#include "solver/coupling/face_projection.hpp"
+#include "solver/fem/face_projection.hpp"
 #include "solver/dem/dem_model.hpp"
 #include "solver/remesh/field_transfer.hpp"
 

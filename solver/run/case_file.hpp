@@ -11,6 +11,9 @@
 // conditions select FE nodes and DEs by the same geometric selectors, so one condition
 // (and one reaction history) holds whichever discretisation is there.
 #include "shared/geometry/types.hpp"
+#include "shared/mesh/volume_mesh.hpp"
+#include "solver/remesh/event_plan.hpp"
+#include "solver/coupling/coupling_interface.hpp"
 
 #include <array>
 #include <cstdint>
@@ -22,6 +25,15 @@ namespace fdem {
 
 template <class T>
 class Section;
+
+// The case file's choices, bound to their names by `Section::choice` (case_file.cpp).
+enum class MeshSource { box, file, notched_plate, kalthoff };
+enum class InitialRegion { none, all, box };
+enum class FailureLaw { none, axial_strain, beam_stress };
+enum class BondRule { calibrated, coordination };
+enum class ConditionKind { fixed, symmetry, displacement, velocity };
+enum class NodeSelection { plane, box, group, all };
+enum class FunctionKind { constant, ramp, sinusoid, table };
 
 struct NotchedPlateSection {
   double length = 3.0, width = 1.0, thickness = 0.1, notch_depth = 0.1, notch_width = 0.02;
@@ -40,11 +52,11 @@ struct KalthoffSection {
 };
 
 struct MeshSection {
-  std::string source = "box"; // box | file | notched_plate | kalthoff
+  MeshSource source = MeshSource::box;
   std::string file;           // file: Gmsh .msh (v2 or v4), relative to the case file
   std::array<double, 3> lo{0, 0, 0}, hi{1, 1, 1};
   std::array<double, 3> cells{1, 1, 1}; // box: elements along x, y, z (whole numbers)
-  std::string element = "H8";           // box, generators: H8 | T4
+  ElementType element = ElementType::H8; // box, generators
   NotchedPlateSection notched_plate;
   KalthoffSection kalthoff;
   static void declare(Section<MeshSection>& s);
@@ -62,7 +74,7 @@ struct TimeSection {
 };
 
 struct DeSection {
-  std::string initial_region = "none"; // none | all | box
+  InitialRegion initial_region = InitialRegion::none;
   std::array<double, 3> region_lo{0, 0, 0}, region_hi{0, 0, 0};
   double radius_mean = 0;
   double radius_spread = 0.25;
@@ -71,12 +83,12 @@ struct DeSection {
   std::string recipe = "default";
   std::string calibration_cache = "../calibrations.h5"; // relative to the case file
   double nu_mu = 0.3;
-  std::string failure = "none";  // none | axial_strain | beam_stress
+  FailureLaw failure = FailureLaw::none;
   double failure_threshold = -1; // < 0: the calibrated failure strain (axial_strain)
   bool contact = true;
   bool lever_arm = true;
-  std::string coupling_point = "midpoint"; // midpoint | face | centre
-  std::string bond_rule = "calibrated";    // calibrated | coordination
+  CouplingPointRule coupling_point = CouplingPointRule::midpoint;
+  BondRule bond_rule = BondRule::calibrated;
   static void declare(Section<DeSection>& s);
 };
 
@@ -87,8 +99,8 @@ struct RemeshSection {
   double threshold = 0.0;
   std::int64_t check_every = 1; // steps between criterion checks
   std::int64_t grow_layers = 0;
-  std::string coalescence = "extend"; // extend | repack
-  std::string packing = "template";   // template | per_region (extend mode)
+  Coalescence coalescence = Coalescence::extend;
+  PartSource packing = PartSource::packing_template;
   bool compatibility_correction = true;
   bool relax_new_des = true;
   std::int64_t relax_depth = 4; // beam hops of old DEs relaxed with an extension's junction
@@ -98,15 +110,15 @@ struct RemeshSection {
 
 struct BoundarySection {
   std::string name;
-  std::string kind = "fixed";   // fixed | symmetry | displacement | velocity
-  std::string select = "plane"; // plane | box | group | all
+  ConditionKind kind = ConditionKind::fixed;
+  NodeSelection select = NodeSelection::plane;
   std::array<double, 3> point{0, 0, 0}, normal{0, 0, 1};
   std::array<double, 3> box_lo{0, 0, 0}, box_hi{0, 0, 0};
   std::string group;
   double tolerance = 0; // m; 0: 1e-9 × mesh diagonal (FE); DEs add their radius
   std::vector<std::string> components{"x", "y", "z"};
   int axis = 2;                      // symmetry: 0, 1, 2 for a plane normal to x, y, z
-  std::string function = "constant"; // constant | ramp | sinusoid | table
+  FunctionKind function = FunctionKind::constant;
   double value = 0;                  // constant
   double amplitude = 0, period = 1, phase = 0, offset = 0; // sinusoid
   double t0 = 0, t1 = 1, v0 = 0, v1 = 0;                   // ramp

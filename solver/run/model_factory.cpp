@@ -30,13 +30,13 @@ Box3 box_of(const std::array<double, 3>& lo, const std::array<double, 3>& hi) {
 } // namespace
 
 VolumeMesh build_mesh(const MeshSection& m, const fs::path& case_dir) {
-  const ElementType type = m.element == "T4" ? ElementType::T4 : ElementType::H8;
-  if (m.source == "file") {
+  const ElementType type = m.element;
+  if (m.source == MeshSource::file) {
     if (m.file.empty()) throw_input("mesh.file: required when mesh.source is file");
     const fs::path p = fs::path(m.file).is_absolute() ? fs::path(m.file) : case_dir / m.file;
     return read_gmsh(p);
   }
-  if (m.source == "notched_plate") {
+  if (m.source == MeshSource::notched_plate) {
     const NotchedPlateSection& n = m.notched_plate;
     NotchedPlateSpec s;
     s.length = n.length;
@@ -51,7 +51,7 @@ VolumeMesh build_mesh(const MeshSection& m, const fs::path& case_dir) {
     s.type = type;
     return make_notched_plate(s);
   }
-  if (m.source == "kalthoff") {
+  if (m.source == MeshSource::kalthoff) {
     const KalthoffSection& k = m.kalthoff;
     KalthoffSpec s;
     s.length = k.length;
@@ -98,15 +98,15 @@ std::array<bool, 3> components_of(const BoundarySection& b) {
 }
 
 TimeFunction function_of(const BoundarySection& b) {
-  if (b.function == "ramp") {
+  if (b.function == FunctionKind::ramp) {
     if (!(b.t1 > b.t0))
       throw_input("boundary condition '", b.name, "': ramp t1 = ", b.t1,
                   " must exceed t0 = ", b.t0);
     return TimeFunction::ramp(b.t0, b.t1, b.v0, b.v1);
   }
-  if (b.function == "sinusoid")
+  if (b.function == FunctionKind::sinusoid)
     return TimeFunction::sinusoid(b.amplitude, b.period, b.phase, b.offset);
-  if (b.function == "table") {
+  if (b.function == FunctionKind::table) {
     if (b.times.empty() || b.times.size() != b.values.size())
       throw_input("boundary condition '", b.name, "': table needs as many values as times (",
                   b.times.size(), " times, ", b.values.size(), " values, at least one)");
@@ -119,22 +119,22 @@ TimeFunction function_of(const BoundarySection& b) {
 }
 
 NodeSelector node_selector_of(const BoundarySection& b) {
-  if (b.select == "plane") {
+  if (b.select == NodeSelection::plane) {
     if (vec(b.normal).norm() == 0.0)
       throw_input("boundary condition '", b.name, "': plane normal is zero");
     return NodeSelector::on_plane(vec(b.point), vec(b.normal), b.tolerance);
   }
-  if (b.select == "box") return NodeSelector::in_box(box_of(b.box_lo, b.box_hi), b.tolerance);
-  if (b.select == "group") return NodeSelector::named(b.group);
+  if (b.select == NodeSelection::box) return NodeSelector::in_box(box_of(b.box_lo, b.box_hi), b.tolerance);
+  if (b.select == NodeSelection::group) return NodeSelector::named(b.group);
   return NodeSelector::all_nodes();
 }
 
 BoundaryCondition fe_condition_of(const BoundarySection& b) {
   const NodeSelector sel = node_selector_of(b);
-  if (b.kind == "symmetry") return BoundaryCondition::symmetry(b.name, sel, b.axis);
-  if (b.kind == "displacement")
+  if (b.kind == ConditionKind::symmetry) return BoundaryCondition::symmetry(b.name, sel, b.axis);
+  if (b.kind == ConditionKind::displacement)
     return BoundaryCondition::displacement(b.name, sel, components_of(b), function_of(b));
-  if (b.kind == "velocity")
+  if (b.kind == ConditionKind::velocity)
     return BoundaryCondition::velocity(b.name, sel, components_of(b), function_of(b));
   return BoundaryCondition::fixed(b.name, sel, components_of(b));
 }
@@ -144,16 +144,16 @@ BoundaryCondition fe_condition_of(const BoundarySection& b) {
 std::vector<Index> select_particles(const BoundarySection& b, const MatX3d& reference,
                                     const Eigen::VectorXd& radius, double tol) {
   std::vector<Index> out;
-  if (b.select == "group") return out; // mesh node groups name FE nodes only
+  if (b.select == NodeSelection::group) return out; // mesh node groups name FE nodes only
   const Vec3 n = vec(b.normal).normalized();
   const Box3 box = box_of(b.box_lo, b.box_hi);
   for (Index p = 0; p < reference.rows(); ++p) {
     const Vec3 x = reference.row(p).transpose();
     const double reach = 1.05 * radius[p] + tol;
     bool take = false;
-    if (b.select == "all")
+    if (b.select == NodeSelection::all)
       take = true;
-    else if (b.select == "plane")
+    else if (b.select == NodeSelection::plane)
       take = std::abs((x - vec(b.point)).dot(n)) <= reach;
     else
       take = (x.array() >= box.lo.array() - reach).all() &&
@@ -163,14 +163,19 @@ std::vector<Index> select_particles(const BoundarySection& b, const MatX3d& refe
   return out;
 }
 
+// The failure law's name, as FailureCriterion::from_name knows it.
+const char* failure_name(FailureLaw law) {
+  return law == FailureLaw::beam_stress ? "beam_stress" : "axial_strain";
+}
+
 KinematicBC de_condition_of(const BoundarySection& b, std::vector<Index> particles) {
   KinematicBC bc(b.name, std::move(particles));
-  if (b.kind == "symmetry") {
+  if (b.kind == ConditionKind::symmetry) {
     bc.displacement(b.axis, TimeFunction::constant(0.0));
     return bc;
   }
   const std::array<bool, 3> c = components_of(b);
-  if (b.kind == "fixed") {
+  if (b.kind == ConditionKind::fixed) {
     for (int k = 0; k < 3; ++k)
       if (c[k]) bc.displacement(k, TimeFunction::constant(0.0));
     if (c[0] && c[1] && c[2]) bc.hold_rotation();
@@ -179,7 +184,7 @@ KinematicBC de_condition_of(const BoundarySection& b, std::vector<Index> particl
   const TimeFunction f = function_of(b);
   for (int k = 0; k < 3; ++k)
     if (c[k]) {
-      if (b.kind == "displacement")
+      if (b.kind == ConditionKind::displacement)
         bc.displacement(k, f);
       else
         bc.velocity(k, f);
@@ -208,7 +213,7 @@ FemModel make_fe_model(const CaseFile& c, const fs::path& case_dir) {
 }
 
 std::optional<DeCalibration> look_up_calibration(const CaseFile& c, const fs::path& case_dir) {
-  const bool needs_de = c.de.initial_region != "none" || c.remesh.enabled;
+  const bool needs_de = c.de.initial_region != InitialRegion::none || c.remesh.enabled;
   if (c.remesh.enabled && !(c.remesh.threshold > 0.0))
     throw_input("remesh.threshold: required (> 0) when remesh.enabled is true");
   if (!needs_de) return std::nullopt;
@@ -236,7 +241,8 @@ std::optional<DeCalibration> look_up_calibration(const CaseFile& c, const fs::pa
   DeCalibration out;
   out.coordination_target = cal->recipe.coordination_target;
   out.calibrated_gap_factor = cal->bond_gap_factor;
-  if (c.remesh.enabled && c.remesh.coalescence == "extend" && d.bond_rule == "calibrated" &&
+  if (c.remesh.enabled && c.remesh.coalescence == Coalescence::extend &&
+      d.bond_rule == BondRule::calibrated &&
       !(out.calibrated_gap_factor >= 0.0))
     throw_input("de.bond_rule: calibrated, but the calibration entry ", key,
                 " has no bond gap factor; recalibrate (calibrate --E ", m.young, " --nu ",
@@ -247,16 +253,16 @@ std::optional<DeCalibration> look_up_calibration(const CaseFile& c, const fs::pa
   p.density = m.density; // replaced per particle (automatic density)
   p.beam = BeamMaterial{cal->E_mu, cal->nu_mu, cal->r_mu};
   p.contact = d.contact;
-  if (d.failure != "none") {
+  if (d.failure != FailureLaw::none) {
     double threshold = d.failure_threshold;
     if (threshold < 0.0) {
-      if (d.failure != "axial_strain" || !std::isfinite(cal->failure_strain))
-        throw_input("de.failure_threshold: required for failure ", d.failure,
+      if (d.failure != FailureLaw::axial_strain || !std::isfinite(cal->failure_strain))
+        throw_input("de.failure_threshold: required for failure ", failure_name(d.failure),
                     " (the calibration entry has no calibrated failure strain; run calibrate "
                     "with --strength to add one)");
       threshold = cal->failure_strain;
     }
-    p.failure = FailureCriterion::from_name(d.failure, threshold);
+    p.failure = FailureCriterion::from_name(failure_name(d.failure), threshold);
   }
   return out;
 }
@@ -290,8 +296,8 @@ std::unique_ptr<Remesher> make_remesher(const CaseFile& c,
                                         const std::optional<DeCalibration>& calibration) {
   RemeshSettings s;
   const RemeshSection& r = c.remesh;
-  s.coalescence = r.coalescence == "repack" ? Coalescence::repack : Coalescence::extend;
-  s.source = r.packing == "per_region" ? PartSource::per_region : PartSource::packing_template;
+  s.coalescence = r.coalescence;
+  s.source = r.packing;
   s.grow_layers = static_cast<int>(r.grow_layers);
   s.max_events = r.max_events;
   s.compatibility_correction = r.compatibility_correction;
@@ -304,7 +310,7 @@ std::unique_ptr<Remesher> make_remesher(const CaseFile& c,
   p.radius_spread = c.de.radius_spread;
   p.seed = static_cast<std::uint64_t>(c.de.seed);
   p.fe_density = c.material.density;
-  p.calibrated_bond_rule = c.de.bond_rule == "calibrated";
+  p.calibrated_bond_rule = c.de.bond_rule == BondRule::calibrated;
   if (calibration) {
     p.coordination_target = calibration->coordination_target;
     p.calibrated_gap_factor = calibration->calibrated_gap_factor;

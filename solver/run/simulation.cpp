@@ -20,7 +20,7 @@ std::vector<Index> initial_elements(const DeSection& d, const VolumeMesh& mesh) 
   box.lo = vec(d.region_lo);
   box.hi = vec(d.region_hi);
   for (Index e = 0; e < mesh.num_elements(); ++e)
-    if (d.initial_region == "all" || box.contains(element_centroid(mesh, e)))
+    if (d.initial_region == InitialRegion::all || box.contains(element_centroid(mesh, e)))
       elements.push_back(e);
   if (elements.empty())
     throw_input("de.region_lo/region_hi: the box [", box.lo.transpose(), "] - [",
@@ -40,10 +40,11 @@ Simulation::Simulation(CaseFile c, std::filesystem::path case_dir) : c_(std::mov
 
   // The template is made before the run, so that a body too large to pack whole is refused
   // before any output is written.
-  if (c_.remesh.coalescence == "extend" && c_.remesh.packing == "template" &&
-      (c_.remesh.enabled || c_.de.initial_region != "none"))
+  if (c_.remesh.coalescence == Coalescence::extend &&
+      c_.remesh.packing == PartSource::packing_template &&
+      (c_.remesh.enabled || c_.de.initial_region != InitialRegion::none))
     remesher_->make_template(*model_);
-  if (c_.de.initial_region != "none")
+  if (c_.de.initial_region != InitialRegion::none)
     remesher_->initial_region(*model_, initial_elements(c_.de, model_->fe().mesh));
 
   // Conditions that hold nothing in either part are mistakes.

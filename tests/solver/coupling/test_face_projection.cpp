@@ -1,5 +1,5 @@
 // Closest points on Q4 and T3 faces (sec. 4.2) against exact answers and brute force.
-#include "solver/coupling/face_projection.hpp"
+#include "solver/fem/face_projection.hpp"
 #include "solver/fem/shape_functions.hpp"
 
 #include <gtest/gtest.h>

@@ -8,7 +8,7 @@
 #include "shared/mesh/boundary_shell.hpp"
 #include "shared/mesh/generators.hpp"
 #include "shared/util/error.hpp"
-#include "solver/coupling/face_projection.hpp"
+#include "solver/fem/face_projection.hpp"
 #include "solver/dem/dem_model.hpp"
 #include "solver/fem/shape_functions.hpp"
 #include "solver/remesh/field_transfer.hpp"

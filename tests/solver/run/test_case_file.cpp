@@ -62,12 +62,12 @@ TEST(CaseFileDefaults, FillingTheDefaultsGivesTheDefaultConstructedCase) {
   fdem::CaseFile c;
   c.title = "changed";
   c.initial_velocity = {1, 2, 3};
-  c.mesh.source = "kalthoff";
+  c.mesh.source = fdem::MeshSource::kalthoff;
   c.mesh.kalthoff.layers = 5;
   c.mesh.notched_plate.both_edges = false;
   c.time.safety = 0.9;
   c.de.radius_spread = 0.1;
-  c.de.coupling_point = "face";
+  c.de.coupling_point = fdem::CouplingPointRule::face;
   c.remesh.enabled = true;
   c.remesh.relax_depth = 0;
   c.output.frames = 3;

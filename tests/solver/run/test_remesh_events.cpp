@@ -28,9 +28,9 @@ const fs::path kCases = fs::path(FDEM_DATA_DIR) / "cases";
 
 // A free 0.04 x 0.04 x 0.08 m steel block, 4 x 4 x 8 H8, remeshing armed but never
 // triggered by the criterion (events are scripted), moving uniformly.
-CaseFile block_case(const std::string& coalescence) {
+CaseFile block_case(Coalescence coalescence) {
   CaseFile c;
-  c.mesh.source = "box";
+  c.mesh.source = MeshSource::box;
   c.mesh.lo = {0, 0, 0};
   c.mesh.hi = {0.04, 0.04, 0.08};
   c.mesh.cells = {4, 4, 8};
@@ -70,7 +70,7 @@ std::vector<Index> elements_in(const Simulation& s, double z_lo, double z_hi) {
 } // namespace
 
 TEST(RemeshEvent, UniformMotionMassAndMomentumAreUnchanged) {
-  Simulation sim(block_case("extend"), fs::path(FDEM_DATA_DIR));
+  Simulation sim(block_case(Coalescence::extend), fs::path(FDEM_DATA_DIR));
   const double dt = sim.stable_step();
   sim.start(dt);
   for (int k = 0; k < 10; ++k) sim.step(dt);
@@ -98,7 +98,7 @@ TEST(RemeshEvent, UniformMotionMassAndMomentumAreUnchanged) {
 }
 
 TEST(RemeshEvent, BothCoalescenceModesMergeNeighbouringRegions) {
-  for (const std::string mode : {"extend", "repack"}) {
+  for (const Coalescence mode : {Coalescence::extend, Coalescence::repack}) {
     Simulation sim(block_case(mode), fs::path(FDEM_DATA_DIR));
     const double dt = sim.stable_step();
     sim.start(dt);
@@ -118,7 +118,7 @@ TEST(RemeshEvent, BothCoalescenceModesMergeNeighbouringRegions) {
     EXPECT_EQ(regions.size(), 1u) << mode;
     EXPECT_NEAR(total_mass(sim), m0, 1e-12 * m0) << mode;
     EXPECT_LT((total_momentum(sim) - p0).norm(), 1e-10 * p0.norm()) << mode;
-    if (mode == "extend") {
+    if (mode == Coalescence::extend) {
       // The old DEs are kept, in the same order, with their reference positions.
       EXPECT_EQ(sim.de()->num_particles(), n_first + ev.des_added);
       EXPECT_EQ(sim.de()->particles().reference.topRows(n_first), first_reference);
@@ -170,8 +170,8 @@ Crossings junction_crossings(const DemModel& de) {
 // plane); bonded to the inside density it is limited by the pairs the wall layers offer
 // within the cooker's reach (gap ≤ 0.4 (r_i + r_j)), about three quarters of it.
 TEST(RemeshEvent, PerRegionExtendJunctionIsCrossedLikeThePackingsInside) {
-  CaseFile c = block_case("extend");
-  c.remesh.packing = "per_region";
+  CaseFile c = block_case(Coalescence::extend);
+  c.remesh.packing = PartSource::per_region;
   Simulation sim(c, fs::path(FDEM_DATA_DIR));
   ASSERT_GT(halves_substituted(sim).des_added, 100);
   const Crossings x = junction_crossings(*sim.de());
@@ -183,7 +183,7 @@ TEST(RemeshEvent, PerRegionExtendJunctionIsCrossedLikeThePackingsInside) {
 // between the DEs it holds, and the junction is crossed by as many beams as the planes
 // inside.
 TEST(RemeshEvent, TemplateExtendPartsAreOnePacking) {
-  Simulation sim(block_case("extend"), fs::path(FDEM_DATA_DIR));
+  Simulation sim(block_case(Coalescence::extend), fs::path(FDEM_DATA_DIR));
   ASSERT_GT(halves_substituted(sim).des_added, 100);
   const PackingTemplate* t = sim.packing_template();
   ASSERT_NE(t, nullptr);
@@ -216,18 +216,18 @@ TEST(RemeshEvent, TemplateExtendPartsAreOnePacking) {
 // The block of block_case() at rest, base held, top pulled along z from rest to 2 m/s
 // over 20 µs.
 CaseFile pulled_block() {
-  CaseFile c = block_case("extend");
+  CaseFile c = block_case(Coalescence::extend);
   c.initial_velocity = {0, 0, 0};
   BoundarySection hold;
   hold.name = "hold";
-  hold.kind = "fixed";
+  hold.kind = ConditionKind::fixed;
   hold.point = {0, 0, 0};
   BoundarySection pull;
   pull.name = "pull";
-  pull.kind = "velocity";
+  pull.kind = ConditionKind::velocity;
   pull.point = {0, 0, 0.08};
   pull.components = {"z"};
-  pull.function = "ramp";
+  pull.function = FunctionKind::ramp;
   pull.t0 = 0;
   pull.t1 = 2e-5;
   pull.v0 = 0;
@@ -381,7 +381,7 @@ double largest_gap(const DemModel& de, Index first, Index last) {
 // calibrated, the default), not by the one a small first region needed to reach the
 // coordination target through its walls (de.bond_rule coordination reuses that one).
 TEST(RemeshEvent, ExtensionPartsAreBondedByTheCalibratedGapFactor) {
-  const CaseFile base = block_case("extend");
+  const CaseFile base = block_case(Coalescence::extend);
   const CalibrationCache cache =
       CalibrationCache::open(fs::path(FDEM_DATA_DIR) / base.de.calibration_cache);
   const auto entry =
@@ -389,10 +389,10 @@ TEST(RemeshEvent, ExtensionPartsAreBondedByTheCalibratedGapFactor) {
                                  base.material.young, base.material.poisson));
   ASSERT_TRUE(entry.has_value());
   double gap_first = 0.0;
-  for (const std::string rule : {"calibrated", "coordination"}) {
+  for (const BondRule rule : {BondRule::calibrated, BondRule::coordination}) {
     CaseFile c = base;
     c.de.bond_rule = rule;
-    c.remesh.packing = "per_region"; // the rule is for parts packed on their own
+    c.remesh.packing = PartSource::per_region; // the rule is for parts packed on their own
     Simulation sim(c, fs::path(FDEM_DATA_DIR));
     const double dt = sim.stable_step();
     sim.start(dt);
@@ -405,8 +405,9 @@ TEST(RemeshEvent, ExtensionPartsAreBondedByTheCalibratedGapFactor) {
     const double gap_new = largest_gap(*sim.de(), n_first, n);
     std::printf("%s: first region bonded up to a gap of %.4f, extension part up to %.4f "
                 "(calibrated %.4f)\n",
-                rule.c_str(), gap_first, gap_new, entry->bond_gap_factor);
-    if (rule == "calibrated") {
+                rule == BondRule::calibrated ? "calibrated" : "coordination", gap_first, gap_new,
+                entry->bond_gap_factor);
+    if (rule == BondRule::calibrated) {
       EXPECT_LE(gap_new, entry->bond_gap_factor * (1 + 1e-12));
       EXPECT_GT(gap_new, 0.9 * entry->bond_gap_factor);
     } else {
@@ -450,7 +451,7 @@ TEST(RemeshEvent, StateAfterAnExtendEventRestoresBitwise) {
 // element around the edge (kept DEs in place, their beams kept) instead of repacking the
 // merged region, which lost its crack and interpolated the old fields across it.
 TEST(RemeshEvent, ExtendWithNewElementsTouchingAlongAnEdgeKeepsTheRegion) {
-  Simulation sim(block_case("extend"), fs::path(FDEM_DATA_DIR));
+  Simulation sim(block_case(Coalescence::extend), fs::path(FDEM_DATA_DIR));
   const double dt = sim.stable_step();
   sim.start(dt);
   // Cell (i, j) of the layer 0.04 < z < 0.05.
@@ -591,7 +592,7 @@ TEST(KalthoffCase, FirstSubstitutionAtTheTipAfterTheWaveArrives) {
 // A body whose one packing would be absurdly large is refused when the case is set up,
 // with the way out named, not at the first event in the middle of a run.
 TEST(RemeshEvent, TemplateTooLargeToPackIsRefusedAtTheStart) {
-  CaseFile c = block_case("extend");
+  CaseFile c = block_case(Coalescence::extend);
   c.de.radius_mean = 2e-5; // ~10⁹ spheres in the block
   try {
     Simulation sim(c, fs::path(FDEM_DATA_DIR));

@@ -1,4 +1,4 @@
-#include "solver/coupling/face_projection.hpp"
+#include "solver/fem/face_projection.hpp"
 
 #include "solver/fem/shape_functions.hpp"
 
