@@ -99,6 +99,7 @@ TEST(RemeshEvent, UniformMotionMassAndMomentumAreUnchanged) {
 
 TEST(RemeshEvent, BothCoalescenceModesMergeNeighbouringRegions) {
   for (const Coalescence mode : {Coalescence::extend, Coalescence::repack}) {
+    const char* name = mode == Coalescence::extend ? "extend" : "repack";
     Simulation sim(block_case(mode), fs::path(FDEM_DATA_DIR));
     const double dt = sim.stable_step();
     sim.start(dt);
@@ -115,9 +116,9 @@ TEST(RemeshEvent, BothCoalescenceModesMergeNeighbouringRegions) {
     std::set<Index> regions;
     for (Index r : sim.element_region())
       if (r >= 0) regions.insert(r);
-    EXPECT_EQ(regions.size(), 1u) << mode;
-    EXPECT_NEAR(total_mass(sim), m0, 1e-12 * m0) << mode;
-    EXPECT_LT((total_momentum(sim) - p0).norm(), 1e-10 * p0.norm()) << mode;
+    EXPECT_EQ(regions.size(), 1u) << name;
+    EXPECT_NEAR(total_mass(sim), m0, 1e-12 * m0) << name;
+    EXPECT_LT((total_momentum(sim) - p0).norm(), 1e-10 * p0.norm()) << name;
     if (mode == Coalescence::extend) {
       // The old DEs are kept, in the same order, with their reference positions.
       EXPECT_EQ(sim.de()->num_particles(), n_first + ev.des_added);
