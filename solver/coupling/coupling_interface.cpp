@@ -164,8 +164,8 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
     ++out.boundary_particles;
     const Index holder = de_element.empty() ? -1 : de_element[static_cast<std::size_t>(p)];
     FaceProjection pr;
-    const std::size_t k = region.nearest(mesh, de_reference.row(p).transpose(),
-                                         2.0 * de_radius[p], holder, hits, pr);
+    const std::size_t k =
+        region.nearest(mesh, de_reference.row(p).transpose(), 2.0 * de_radius[p], holder, hits, pr);
     if (k == region.faces.size()) {
       ++out.unmatched_particles;
       continue;
@@ -207,7 +207,8 @@ void extrapolate_to_centres(const VolumeMesh& mesh, CouplingInterface& iface,
     const Point3 x = de_reference.row(cp.particle).transpose();
     // ∇N_a·d = ∂N_a/∂ξ · J⁻¹ d.
     const Point3 target = cp.face_point + fraction * (x - cp.face_point);
-    const Vec3 dxi = reference_jacobian(mesh, cp.fe_element, at.xi).inverse() * (target - cp.face_point);
+    const Vec3 dxi =
+        reference_jacobian(mesh, cp.fe_element, at.xi).inverse() * (target - cp.face_point);
     cp.num_nodes = npe;
     for (int a = 0; a < 8; ++a) {
       const auto s = static_cast<std::size_t>(a);

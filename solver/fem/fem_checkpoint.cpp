@@ -15,7 +15,8 @@ void save_state(const FemState& s, StateArchive& a, const std::string& p) {
   a.put_matrix(p + "a", s.a);
   a.put_matrix(p + "f_int", s.f_int);
   a.put_matrix(p + "f_ext", s.f_ext);
-  a.put(p + "mass", std::span<const double>(s.mass.data(), static_cast<std::size_t>(s.mass.size())));
+  a.put(p + "mass",
+        std::span<const double>(s.mass.data(), static_cast<std::size_t>(s.mass.size())));
   a.put(p + "element_active", std::span<const std::uint8_t>(s.element_active));
   a.put(p + "node_active", std::span<const std::uint8_t>(s.node_active));
   const FemEnergy& e = s.energy;

@@ -6,8 +6,8 @@
 #include "solver/common/state_archive.hpp"
 #include "solver/fem/central_difference.hpp"
 #include "solver/fem/deactivation.hpp"
-#include "solver/fem/fem_checkpoint.hpp"
 #include "solver/fem/element_locator.hpp"
+#include "solver/fem/fem_checkpoint.hpp"
 
 #include <algorithm>
 #include <limits>
@@ -83,8 +83,8 @@ double CoupledModel::fe_mechanical_energy() {
   double e = 0.0;
   for (Index i = 0; i < fe_.num_nodes(); ++i)
     if (fs_.node_active[static_cast<std::size_t>(i)])
-      e += 0.5 * fs_.mass[i] * fs_.v.row(i).squaredNorm() +
-           0.5 * fs_.u.row(i).dot(fs_.f_int.row(i));
+      e +=
+          0.5 * fs_.mass[i] * fs_.v.row(i).squaredNorm() + 0.5 * fs_.u.row(i).dot(fs_.f_int.row(i));
   return e;
 }
 
@@ -247,8 +247,7 @@ void CoupledModel::restore_state(const StateArchive& a) {
     for (const Index id : d.template_id)
       if (id < -1 || (id >= 0 && id >= static_cast<Index>(template_element_.size())))
         throw_input("checkpoint: a DE names template DE ", id, " but this case's template holds ",
-                    template_element_.size(),
-                    " (the checkpoint is from another case or version)");
+                    template_element_.size(), " (the checkpoint is from another case or version)");
     install_de(d);
     de_->restore_state(a, p + "de/model/");
     // The coupling is built from the restored masses, as the saved run built it.

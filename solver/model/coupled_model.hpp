@@ -14,11 +14,11 @@
 // factorised. After replace() only the state may be edited (set_de_state, rebond_beams:
 // the compatibility correction of sec. 5.3), then start() solves the coupling forces for
 // the current state. Nothing else changes elements, DEs or beams.
+#include "shared/mesh/boundary_shell.hpp"
 #include "solver/coupling/coupled_step.hpp"
 #include "solver/dem/dem_model.hpp"
 #include "solver/fem/fem_model.hpp"
 #include "solver/model/de_set.hpp"
-#include "shared/mesh/boundary_shell.hpp"
 
 #include <functional>
 #include <memory>

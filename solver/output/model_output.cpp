@@ -70,7 +70,8 @@ void add_de_part(const DemModel& de, const CouplingInterface& iface, FrameData& 
     f.de_rotation.row(p) << q.w(), q.x(), q.y(), q.z();
   }
   f.de_coupled.assign(static_cast<std::size_t>(ps.size()), 0);
-  for (const CouplingPoint& c : iface.points) f.de_coupled[static_cast<std::size_t>(c.particle)] = 1;
+  for (const CouplingPoint& c : iface.points)
+    f.de_coupled[static_cast<std::size_t>(c.particle)] = 1;
   const BeamSet& beams = de.beams();
   f.beam_pairs = beams.pairs;
   f.beam_broken = beams.broken;
@@ -114,10 +115,9 @@ HistoryRow history_row_of(const CoupledModel& m, std::span<const std::string> co
   row.series.emplace_back("work_coupling", std::vector<double>{b.coupling});
   row.series.emplace_back("energy_residual", std::vector<double>{b.residual});
   row.series.emplace_back(
-      "fe_de_counts",
-      std::vector<double>{static_cast<double>(m.fe_active()),
-                          de ? static_cast<double>(de->num_particles()) : 0.0,
-                          de ? static_cast<double>(de->num_broken_beams()) : 0.0});
+      "fe_de_counts", std::vector<double>{static_cast<double>(m.fe_active()),
+                                          de ? static_cast<double>(de->num_particles()) : 0.0,
+                                          de ? static_cast<double>(de->num_broken_beams()) : 0.0});
   double gap = 0.0, scale = 0.0;
   const auto& pts = m.coupling().interface().points;
   if (m.coupled())

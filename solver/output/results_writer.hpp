@@ -83,8 +83,8 @@ struct HistoryRow {
   std::vector<std::pair<std::string, std::vector<double>>> series;
 };
 
-// summary.json: the run's counts, energies, step sizes and wall times (docs/results_format.md). Values are
-// written as JSON numbers, strings, arrays of numbers or nested objects of numbers.
+// summary.json: the run's counts, energies, step sizes and wall times (docs/results_format.md).
+// Values are written as JSON numbers, strings, arrays of numbers or nested objects of numbers.
 struct Summary {
   std::vector<std::pair<std::string, double>> numbers;             // "n_fe_initial": 5600
   std::vector<std::pair<std::string, std::string>> strings;        // "case": "..."

@@ -16,11 +16,11 @@ std::size_t sz(Index i) {
 
 // How the dofs enter the solve, and the prescribed changes ΔU_p, ΔV_p.
 struct DofSplit {
-  std::vector<int> cls;                // per dof: 0 solved (r), 1 prescribed (p), 2 fixed
-  Eigen::VectorXd du_p, dv_p;          // prescribed change per dof
+  std::vector<int> cls;                 // per dof: 0 solved (r), 1 prescribed (p), 2 fixed
+  Eigen::VectorXd du_p, dv_p;           // prescribed change per dof
   std::vector<std::uint8_t> prescribed; // per coupled DE: its target is prescribed
-  std::vector<Index> arm_of;           // per DE: its row in pin_arm when pinned, else −1
-  std::vector<Index> r_index;          // per dof: its unknown, −1 unless solved
+  std::vector<Index> arm_of;            // per DE: its row in pin_arm when pinned, else −1
+  std::vector<Index> r_index;           // per dof: its unknown, −1 unless solved
   Index nr = 0;
 };
 

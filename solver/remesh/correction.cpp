@@ -15,9 +15,8 @@ std::size_t at(Index i) {
 
 // The coupled movable DEs with their targets: displacement and velocity of the FE field at
 // the row's point, moved back to the centre by the DE's rotation about its arm.
-void add_coupled_targets(CompatibilityInput& in, const CouplingInterface& rows,
-                         const FemState& fs, const DeSet& a, const MatX3d& theta,
-                         const MatX3d& w, bool lever_arm) {
+void add_coupled_targets(CompatibilityInput& in, const CouplingInterface& rows, const FemState& fs,
+                         const DeSet& a, const MatX3d& theta, const MatX3d& w, bool lever_arm) {
   std::vector<std::pair<Vec3, Vec3>> targets;
   std::vector<Vec3> arms;
   for (const CouplingPoint& cp : rows.points) {

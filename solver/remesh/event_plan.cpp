@@ -13,8 +13,7 @@ EventPlan plan_event(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                      PartSource source, double time) {
   EventPlan plan;
   plan.repack = coalescence == Coalescence::repack && !merged_regions.empty();
-  plan.from_template =
-      coalescence == Coalescence::extend && source == PartSource::packing_template;
+  plan.from_template = coalescence == Coalescence::extend && source == PartSource::packing_template;
   if (!plan.repack && !plan.from_template && !merged_regions.empty() &&
       !extract_boundary_shell(mesh, adjacency, new_elements).manifold()) {
     // The merged union is packable (select_regions makes it so) but the new elements alone

@@ -15,9 +15,8 @@ const char* what_of(bool initial) {
 } // namespace
 
 Filling fill_from_template(const PackingTemplate& t, const VolumeMesh& mesh,
-                           const FaceAdjacency& adjacency, const EventPlan& plan,
-                           double fe_density, std::span<const std::uint8_t> element_active,
-                           bool initial) {
+                           const FaceAdjacency& adjacency, const EventPlan& plan, double fe_density,
+                           std::span<const std::uint8_t> element_active, bool initial) {
   Filling out;
   try {
     out.region = cut_from_template(
@@ -82,8 +81,8 @@ Filling fill_with_cooker(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
 }
 
 cooker::Surroundings junction_surroundings(const DeSet& old, const std::set<Index>& merged,
-                                           const VolumeMesh& mesh,
-                                           std::span<const Index> elements, double r_max) {
+                                           const VolumeMesh& mesh, std::span<const Index> elements,
+                                           double r_max) {
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (const Index e : elements)
     for (Index a = 0; a < mesh.elements.cols(); ++a) {

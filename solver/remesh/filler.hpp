@@ -28,9 +28,8 @@ struct Filling {
 // (a template DE bonded across to one of those is flagged for coupling). The initial
 // region's errors pass through; an event's become RegionNotPackable.
 Filling fill_from_template(const PackingTemplate& t, const VolumeMesh& mesh,
-                           const FaceAdjacency& adjacency, const EventPlan& plan,
-                           double fe_density, std::span<const std::uint8_t> element_active,
-                           bool initial);
+                           const FaceAdjacency& adjacency, const EventPlan& plan, double fe_density,
+                           std::span<const std::uint8_t> element_active, bool initial);
 
 // The bond gap factor ε of a part an extend event packs against the old DEs.
 struct JunctionGap {
@@ -53,7 +52,7 @@ Filling fill_with_cooker(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
 // centre lies within two of the largest radii r_max of the new elements' box (more are
 // harmless: they stay fixed and only cost neighbour searches).
 cooker::Surroundings junction_surroundings(const DeSet& old, const std::set<Index>& merged,
-                                           const VolumeMesh& mesh,
-                                           std::span<const Index> elements, double r_max);
+                                           const VolumeMesh& mesh, std::span<const Index> elements,
+                                           double r_max);
 
 } // namespace fdem

@@ -93,7 +93,8 @@ BondList gap_junction(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
     const std::array<Index, 4> nodes = element_face(mesh, f.element, f.local_face);
     std::array<Point3, 4> c;
     for (int a = 0; a < npf; ++a)
-      c[static_cast<std::size_t>(a)] = mesh.nodes.row(nodes[static_cast<std::size_t>(a)]).transpose();
+      c[static_cast<std::size_t>(a)] =
+          mesh.nodes.row(nodes[static_cast<std::size_t>(a)]).transpose();
     faces.push_back(c);
   }
   const auto facing = [&](Index k) {
@@ -166,8 +167,8 @@ std::vector<BeamRest> junction_rests(const BondList& bonds,
   return out;
 }
 
-std::vector<BeamRest> corrected_junction_rests(std::span<const BeamRest> junction,
-                                               const DeSet& des, const MatX3d& position,
+std::vector<BeamRest> corrected_junction_rests(std::span<const BeamRest> junction, const DeSet& des,
+                                               const MatX3d& position,
                                                const std::vector<Quat>& orientation) {
   std::vector<BeamRest> out(junction.begin(), junction.end());
   for (BeamRest& r : out) {

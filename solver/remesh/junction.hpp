@@ -72,8 +72,8 @@ std::vector<BeamRest> junction_rests(const BondList& bonds,
 // `orientation` after the correction): each junction beam's new end relaxed at its
 // reference moved by what the correction changed, so the beam keeps the FE strain along
 // it instead of taking the correction's whole change (the correction holds the old DEs).
-std::vector<BeamRest> corrected_junction_rests(std::span<const BeamRest> junction,
-                                               const DeSet& des, const MatX3d& position,
+std::vector<BeamRest> corrected_junction_rests(std::span<const BeamRest> junction, const DeSet& des,
+                                               const MatX3d& position,
                                                const std::vector<Quat>& orientation);
 
 } // namespace fdem

@@ -1,8 +1,8 @@
 #include "solver/remesh/packing_template.hpp"
 
 #include "shared/util/error.hpp"
-#include "solver/fem/face_projection.hpp"
 #include "solver/dem/dem_model.hpp"
+#include "solver/fem/face_projection.hpp"
 #include "solver/remesh/field_transfer.hpp"
 
 #include <algorithm>

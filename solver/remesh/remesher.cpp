@@ -70,8 +70,8 @@ CookConfig Remesher::cook_config(std::uint64_t seed) const {
 void Remesher::make_template(CoupledModel& model) {
   try {
     // The case's seed, not the event counter: a resumed run makes the same template.
-    template_ = make_packing_template(model.fe().mesh, model.adjacency(),
-                                      cook_config(s_.packing.seed));
+    template_ =
+        make_packing_template(model.fe().mesh, model.adjacency(), cook_config(s_.packing.seed));
   } catch (const InputError& e) {
     throw_input("remesh.packing template (one packing of the whole mesh): ", e.what(),
                 "; remesh.packing per_region packs only the substituted parts");
@@ -82,8 +82,7 @@ void Remesher::make_template(CoupledModel& model) {
             " bonds over the whole mesh in ", template_->seconds, " s");
 }
 
-Filling Remesher::fill(CoupledModel& model, const EventPlan& plan, const DeSet& old,
-                       bool initial) {
+Filling Remesher::fill(CoupledModel& model, const EventPlan& plan, const DeSet& old, bool initial) {
   if (plan.from_template) {
     if (!template_) make_template(model);
     return fill_from_template(*template_, model.fe().mesh, model.adjacency(), plan,
@@ -133,9 +132,9 @@ EventRecord Remesher::substitute(CoupledModel& m, const std::vector<Index>& new_
   const Index region_id = plan.merged.empty() ? next_region_++ : *plan.merged.begin();
   std::vector<Index> element_region = region_map_after(m.element_region(), plan, region_id);
   std::vector<Index> old_to_new;
-  DeSet all = combined_des(old, plan, region_id,
-                           new_des(pk, tf, region.density, region_id, filling.template_ids),
-                           old_to_new);
+  DeSet all =
+      combined_des(old, plan, region_id,
+                   new_des(pk, tf, region.density, region_id, filling.template_ids), old_to_new);
   const Index first_new = all.size() - pk.num_particles();
 
   const std::vector<Index> junction_beams =
@@ -178,11 +177,12 @@ EventRecord Remesher::substitute(CoupledModel& m, const std::vector<Index>& new_
     worst_energy_jump_ = std::max(worst_energy_jump_, std::abs(rec.energy_jump));
   }
   log::info(initial ? "initial DE region: " : "substitution at t = ",
-            initial ? "" : std::to_string(m.time()), initial ? "" : " s: ",
-            plan.new_elements.size(), " elements -> ", rec.des_added, " DEs, ", rec.beams_added,
-            " beams (", junction, " across the junction), merged regions ",
-            merged_regions.size(), plan.repack ? " (repacked)" : "", ", energy jump ",
-            rec.energy_jump, ", ", t_all.seconds(), " s");
+            initial ? "" : std::to_string(m.time()),
+            initial ? "" : " s: ", plan.new_elements.size(), " elements -> ", rec.des_added,
+            " DEs, ", rec.beams_added, " beams (", junction,
+            " across the junction), merged regions ", merged_regions.size(),
+            plan.repack ? " (repacked)" : "", ", energy jump ", rec.energy_jump, ", ",
+            t_all.seconds(), " s");
   return rec;
 }
 

@@ -3,8 +3,8 @@
 // runs one event per region, in stages with typed inputs and outputs (docs/architecture.md):
 //
 //   criterion   SubstitutionCriterion::elements_meeting          (substitution.hpp)
-//   selection   select_regions, extend_pieces, plan_event         (substitution.hpp, event_plan.hpp)
-//   filler      fill_from_template | fill_with_cooker             (filler.hpp)
+//   selection   select_regions, extend_pieces, plan_event         (substitution.hpp,
+//   event_plan.hpp) filler      fill_from_template | fill_with_cooker             (filler.hpp)
 //   transfer    transfer_fields, match_momentum, new_des          (transfer.hpp)
 //   junction    template_junction | gap_junction, fe_relaxed_ends (junction.hpp)
 //   model       CoupledModel::replace                             (solver/model)

@@ -49,10 +49,10 @@ TransferredFields transfer_fields(const FemModel& fe, const FemState& fs,
 }
 
 void match_momentum(const FemModel& fe, const FemState& fs, const EventPlan& plan,
-                    const Packing& pk, double density, const DeSet& old,
-                    TransferredFields& tf) {
+                    const Packing& pk, double density, const DeSet& old, TransferredFields& tf) {
   const Index n_new = pk.num_particles();
-  const Eigen::VectorXd new_mass = density * 4.0 / 3.0 * std::numbers::pi * pk.radius.array().cube();
+  const Eigen::VectorXd new_mass =
+      density * 4.0 / 3.0 * std::numbers::pi * pk.radius.array().cube();
   Vec3 p_replaced = Vec3::Zero();
   const int npe = fe.nodes_per_element;
   for (const Index e : plan.new_elements)

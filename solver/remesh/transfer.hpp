@@ -30,7 +30,7 @@ void match_momentum(const FemModel& fe, const FemState& fs, const EventPlan& pla
 // The new DEs as a set: reference = packed centres, position = reference + u, the
 // transferred velocities and orientations, `density`, `region`, and their template ids
 // (empty: packed on their own); the packing's bonds as beams.
-DeSet new_des(const Packing& packing, const TransferredFields& fields, double density,
-              Index region, std::span<const Index> template_ids);
+DeSet new_des(const Packing& packing, const TransferredFields& fields, double density, Index region,
+              std::span<const Index> template_ids);
 
 } // namespace fdem

@@ -33,7 +33,11 @@ void KalthoffSection::declare(Section<KalthoffSection>& s) {
 }
 
 void MeshSection::declare(Section<MeshSection>& s) {
-  s.choice("source", &MeshSection::source, {{"box", MeshSource::box}, {"file", MeshSource::file}, {"notched_plate", MeshSource::notched_plate}, {"kalthoff", MeshSource::kalthoff}},
+  s.choice("source", &MeshSection::source,
+           {{"box", MeshSource::box},
+            {"file", MeshSource::file},
+            {"notched_plate", MeshSource::notched_plate},
+            {"kalthoff", MeshSource::kalthoff}},
            "box: a structured block; file: a Gmsh mesh; notched_plate: the paper's Figure 19 "
            "specimen; kalthoff: the Kalthoff-Winkler half plate (Table 4)");
   s.string("file", &MeshSection::file, "file: Gmsh .msh (v2 or v4), relative to the case file");
@@ -62,9 +66,11 @@ void TimeSection::declare(Section<TimeSection>& s) {
 }
 
 void DeSection::declare(Section<DeSection>& s) {
-  s.choice("initial_region", &DeSection::initial_region, {{"none", InitialRegion::none}, {"all", InitialRegion::all}, {"box", InitialRegion::box}},
-           "elements replaced by DEs from the start: none, all, or those whose centroid is in "
-           "[region_lo, region_hi]");
+  s.choice(
+      "initial_region", &DeSection::initial_region,
+      {{"none", InitialRegion::none}, {"all", InitialRegion::all}, {"box", InitialRegion::box}},
+      "elements replaced by DEs from the start: none, all, or those whose centroid is in "
+      "[region_lo, region_hi]");
   s.vec3("region_lo", &DeSection::region_lo, Range::any(), "box region: lower corner [m]");
   s.vec3("region_hi", &DeSection::region_hi, Range::any(), "box region: upper corner [m]");
   s.real("radius_mean", &DeSection::radius_mean, Range::non_negative(),
@@ -78,7 +84,10 @@ void DeSection::declare(Section<DeSection>& s) {
   s.string("calibration_cache", &DeSection::calibration_cache,
            "calibration cache file, relative to the case file");
   s.real("nu_mu", &DeSection::nu_mu, Range::open(-1, 0.5), "beam Poisson ratio nu_mu");
-  s.choice("failure", &DeSection::failure, {{"none", FailureLaw::none}, {"axial_strain", FailureLaw::axial_strain}, {"beam_stress", FailureLaw::beam_stress}},
+  s.choice("failure", &DeSection::failure,
+           {{"none", FailureLaw::none},
+            {"axial_strain", FailureLaw::axial_strain},
+            {"beam_stress", FailureLaw::beam_stress}},
            "beam failure law (eq. 47 / 49)");
   s.real("failure_threshold", &DeSection::failure_threshold, Range::any(),
          "failure threshold (strain, or stress in Pa); < 0: the calibrated failure strain");
@@ -86,13 +95,17 @@ void DeSection::declare(Section<DeSection>& s) {
   s.boolean("lever_arm", &DeSection::lever_arm,
             "couple the DE's point on the FE face (v + omega x d) instead of its centre "
             "(eq. 24 exactly: false)");
-  s.choice("coupling_point", &DeSection::coupling_point, {{"midpoint", CouplingPointRule::midpoint}, {"face", CouplingPointRule::face}, {"centre", CouplingPointRule::centre}},
+  s.choice("coupling_point", &DeSection::coupling_point,
+           {{"midpoint", CouplingPointRule::midpoint},
+            {"face", CouplingPointRule::face},
+            {"centre", CouplingPointRule::centre}},
            "where a coupled DE's row reads the FE velocity: midpoint (half way from its face "
            "point X* to its centre, the FE element's field extrapolated there from X*, with the "
            "lever arm over the other half: first-order exact in the compliance of the slab "
            "between face and centre), face (at X*, eq. 24 with lever_arm: the slab is rigid) "
            "or centre (the slab follows the FE field and pries the element across)");
-  s.choice("bond_rule", &DeSection::bond_rule, {{"calibrated", BondRule::calibrated}, {"coordination", BondRule::coordination}},
+  s.choice("bond_rule", &DeSection::bond_rule,
+           {{"calibrated", BondRule::calibrated}, {"coordination", BondRule::coordination}},
            "bond gap factor of the parts an extend event packs: calibrated (the calibration "
            "entry's, the rule its E_mu and r_mu were fitted with) or coordination (the largest "
            "of the regions so far, each of which reaches the recipe's mean coordination); new "
@@ -112,11 +125,13 @@ void RemeshSection::declare(Section<RemeshSection>& s) {
             "steps between criterion checks");
   s.integer("grow_layers", &RemeshSection::grow_layers, Range::closed(0, 100),
             "grow each selection by this many element layers (the paper: 0)");
-  s.choice("coalescence", &RemeshSection::coalescence, {{"extend", Coalescence::extend}, {"repack", Coalescence::repack}},
+  s.choice("coalescence", &RemeshSection::coalescence,
+           {{"extend", Coalescence::extend}, {"repack", Coalescence::repack}},
            "a new region touching a DE region: extend (keep the old DEs and their broken beams, "
            "pack the new elements, bond across the junction) or repack (the paper: repack the "
            "merged region, interpolate the old DE fields; loses the crack)");
-  s.choice("packing", &RemeshSection::packing, {{"template", PartSource::packing_template}, {"per_region", PartSource::per_region}},
+  s.choice("packing", &RemeshSection::packing,
+           {{"template", PartSource::packing_template}, {"per_region", PartSource::per_region}},
            "where the DEs of a new or extending part come from (repack events always pack "
            "anew): template (cut from one packing of the whole mesh made at the first event, "
            "so parts meet as inside one packing and junction beams are its bonds) or "
@@ -138,10 +153,18 @@ void RemeshSection::declare(Section<RemeshSection>& s) {
 
 void BoundarySection::declare(Section<BoundarySection>& s) {
   s.string("name", &BoundarySection::name, required, "unique name; keys /history/reaction/<name>");
-  s.choice("kind", &BoundarySection::kind, {{"fixed", ConditionKind::fixed}, {"symmetry", ConditionKind::symmetry}, {"displacement", ConditionKind::displacement}, {"velocity", ConditionKind::velocity}},
+  s.choice("kind", &BoundarySection::kind,
+           {{"fixed", ConditionKind::fixed},
+            {"symmetry", ConditionKind::symmetry},
+            {"displacement", ConditionKind::displacement},
+            {"velocity", ConditionKind::velocity}},
            "fixed: zero motion (DEs also lose rotation); symmetry: zero normal motion; "
            "displacement / velocity: the function on the components");
-  s.choice("select", &BoundarySection::select, {{"plane", NodeSelection::plane}, {"box", NodeSelection::box}, {"group", NodeSelection::group}, {"all", NodeSelection::all}},
+  s.choice("select", &BoundarySection::select,
+           {{"plane", NodeSelection::plane},
+            {"box", NodeSelection::box},
+            {"group", NodeSelection::group},
+            {"all", NodeSelection::all}},
            "which FE nodes and DEs: near a plane, in a box, a mesh node group (FE only), all");
   s.vec3("point", &BoundarySection::point, Range::any(), "plane: a point on it [m]");
   s.vec3("normal", &BoundarySection::normal, Range::any(), "plane: its normal");
@@ -155,7 +178,11 @@ void BoundarySection::declare(Section<BoundarySection>& s) {
             "displacement/velocity/fixed: the Cartesian components (x, y, z)");
   s.integer("axis", &BoundarySection::axis, Range::closed(0, 2),
             "symmetry: the plane's normal axis (0 x, 1 y, 2 z)");
-  s.choice("function", &BoundarySection::function, {{"constant", FunctionKind::constant}, {"ramp", FunctionKind::ramp}, {"sinusoid", FunctionKind::sinusoid}, {"table", FunctionKind::table}},
+  s.choice("function", &BoundarySection::function,
+           {{"constant", FunctionKind::constant},
+            {"ramp", FunctionKind::ramp},
+            {"sinusoid", FunctionKind::sinusoid},
+            {"table", FunctionKind::table}},
            "time function of the imposed value");
   s.real("value", &BoundarySection::value, Range::any(), "constant: the value");
   s.real("amplitude", &BoundarySection::amplitude, Range::any(),

@@ -12,8 +12,8 @@
 // (and one reaction history) holds whichever discretisation is there.
 #include "shared/geometry/types.hpp"
 #include "shared/mesh/volume_mesh.hpp"
-#include "solver/remesh/event_plan.hpp"
 #include "solver/coupling/coupling_interface.hpp"
+#include "solver/remesh/event_plan.hpp"
 
 #include <array>
 #include <cstdint>
@@ -53,9 +53,9 @@ struct KalthoffSection {
 
 struct MeshSection {
   MeshSource source = MeshSource::box;
-  std::string file;           // file: Gmsh .msh (v2 or v4), relative to the case file
+  std::string file; // file: Gmsh .msh (v2 or v4), relative to the case file
   std::array<double, 3> lo{0, 0, 0}, hi{1, 1, 1};
-  std::array<double, 3> cells{1, 1, 1}; // box: elements along x, y, z (whole numbers)
+  std::array<double, 3> cells{1, 1, 1};  // box: elements along x, y, z (whole numbers)
   ElementType element = ElementType::H8; // box, generators
   NotchedPlateSection notched_plate;
   KalthoffSection kalthoff;
@@ -117,9 +117,9 @@ struct BoundarySection {
   std::string group;
   double tolerance = 0; // m; 0: 1e-9 × mesh diagonal (FE); DEs add their radius
   std::vector<std::string> components{"x", "y", "z"};
-  int axis = 2;                      // symmetry: 0, 1, 2 for a plane normal to x, y, z
+  int axis = 2; // symmetry: 0, 1, 2 for a plane normal to x, y, z
   FunctionKind function = FunctionKind::constant;
-  double value = 0;                  // constant
+  double value = 0;                                        // constant
   double amplitude = 0, period = 1, phase = 0, offset = 0; // sinusoid
   double t0 = 0, t1 = 1, v0 = 0, v1 = 0;                   // ramp
   std::vector<double> times, values;                       // table

@@ -4,8 +4,8 @@
 // <out>/checkpoint.h5 holds everything a run needs to continue bitwise as if it had not
 // stopped: the resolved case (YAML text) and the case directory, the simulation's state
 // (Simulation::save_state: the coupled model's FE and DE state with broken beams, its
-// coupling and energy books, and the remesher's packing seed that drives every later event), the time loop's counters and the results writer's
-// history, events and frames so far. Layout:
+// coupling and energy books, and the remesher's packing seed that drives every later event), the
+// time loop's counters and the results writer's history, events and frames so far. Layout:
 //   attributes on /:  format = "fdem checkpoint", format_version, version, config,
 //                     case_dir, seed, time, step
 //   /state/<entry>    one dataset per StateArchive entry (1-D; attribute `shape` unless

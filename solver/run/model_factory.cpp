@@ -124,7 +124,8 @@ NodeSelector node_selector_of(const BoundarySection& b) {
       throw_input("boundary condition '", b.name, "': plane normal is zero");
     return NodeSelector::on_plane(vec(b.point), vec(b.normal), b.tolerance);
   }
-  if (b.select == NodeSelection::box) return NodeSelector::in_box(box_of(b.box_lo, b.box_hi), b.tolerance);
+  if (b.select == NodeSelection::box)
+    return NodeSelector::in_box(box_of(b.box_lo, b.box_hi), b.tolerance);
   if (b.select == NodeSelection::group) return NodeSelector::named(b.group);
   return NodeSelector::all_nodes();
 }
@@ -242,8 +243,7 @@ std::optional<DeCalibration> look_up_calibration(const CaseFile& c, const fs::pa
   out.coordination_target = cal->recipe.coordination_target;
   out.calibrated_gap_factor = cal->bond_gap_factor;
   if (c.remesh.enabled && c.remesh.coalescence == Coalescence::extend &&
-      d.bond_rule == BondRule::calibrated &&
-      !(out.calibrated_gap_factor >= 0.0))
+      d.bond_rule == BondRule::calibrated && !(out.calibrated_gap_factor >= 0.0))
     throw_input("de.bond_rule: calibrated, but the calibration entry ", key,
                 " has no bond gap factor; recalibrate (calibrate --E ", m.young, " --nu ",
                 m.poisson, " --recipe ", d.recipe,

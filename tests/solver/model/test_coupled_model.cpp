@@ -39,7 +39,9 @@ Box box() {
   p.beam = BeamMaterial{200e9, 0.3, 0.5};
   b.model = std::make_unique<CoupledModel>(
       std::move(fe), p,
-      [](const MatX3d&, const Eigen::VectorXd&) { return std::vector<std::optional<KinematicBC>>{}; },
+      [](const MatX3d&, const Eigen::VectorXd&) {
+        return std::vector<std::optional<KinematicBC>>{};
+      },
       CouplingSettings{});
   b.model->use_template_elements(b.t.element);
   return b;

@@ -23,7 +23,8 @@ DeSet chain() {
     d.radius[p] = 0.5 + 0.01 * static_cast<double>(p);
     d.density[p] = 7800.0 + static_cast<double>(p);
     d.on_boundary[static_cast<std::size_t>(p)] = p % 2;
-    d.orientation[static_cast<std::size_t>(p)] = Quat(Eigen::AngleAxisd(0.1 * static_cast<double>(p), Vec3::UnitZ()));
+    d.orientation[static_cast<std::size_t>(p)] =
+        Quat(Eigen::AngleAxisd(0.1 * static_cast<double>(p), Vec3::UnitZ()));
     d.region[static_cast<std::size_t>(p)] = p < 3 ? 0 : 1;
     d.template_id[static_cast<std::size_t>(p)] = 10 + p;
   }
@@ -56,11 +57,13 @@ TEST(DeSet, SelectKeepsTheBeamsBetweenKeptDesWithTheirFlagsAndRestStates) {
     EXPECT_EQ(s.angular_velocity.row(p), d.angular_velocity.row(q));
     EXPECT_EQ(s.radius[p], d.radius[q]);
     EXPECT_EQ(s.density[p], d.density[q]);
-    EXPECT_EQ(s.on_boundary[static_cast<std::size_t>(p)], d.on_boundary[static_cast<std::size_t>(q)]);
+    EXPECT_EQ(s.on_boundary[static_cast<std::size_t>(p)],
+              d.on_boundary[static_cast<std::size_t>(q)]);
     EXPECT_EQ(s.orientation[static_cast<std::size_t>(p)].coeffs(),
               d.orientation[static_cast<std::size_t>(q)].coeffs());
     EXPECT_EQ(s.region[static_cast<std::size_t>(p)], d.region[static_cast<std::size_t>(q)]);
-    EXPECT_EQ(s.template_id[static_cast<std::size_t>(p)], d.template_id[static_cast<std::size_t>(q)]);
+    EXPECT_EQ(s.template_id[static_cast<std::size_t>(p)],
+              d.template_id[static_cast<std::size_t>(q)]);
   }
   // Beams 0-1 and 1-2 touch the dropped DE; 2-3 (with its rest state) and 3-4 stay.
   ASSERT_EQ(s.num_beams(), 2);

@@ -123,8 +123,8 @@ TEST(Transfer, TheNewDesCarryExactlyTheMomentumOfTheElementsTheyReplace) {
   // momentum of the replaced nodal shares.
   for (Index i = 0; i < fe.num_nodes(); ++i) {
     const Vec3 x = fe.mesh.nodes.row(i).transpose();
-    fs.v.row(i) = (Vec3(1.0, -2.0, 0.5) + 300.0 * Vec3(x.z(), x.x() * x.x() * 100.0, -x.y()))
-                      .transpose();
+    fs.v.row(i) =
+        (Vec3(1.0, -2.0, 0.5) + 300.0 * Vec3(x.z(), x.x() * x.x() * 100.0, -x.y())).transpose();
   }
   EventPlan plan;
   plan.new_elements = {cell(0, 0, 1), cell(1, 0, 1)};
@@ -141,8 +141,8 @@ TEST(Transfer, TheNewDesCarryExactlyTheMomentumOfTheElementsTheyReplace) {
     pk.position.row(p) << ux(rng), uy(rng), uz(rng);
     pk.radius[p] = ur(rng);
   }
-  const double density = 7800.0 * 2 * 2.7e-8 /
-                         (4.0 / 3.0 * std::numbers::pi * pk.radius.array().cube()).sum();
+  const double density =
+      7800.0 * 2 * 2.7e-8 / (4.0 / 3.0 * std::numbers::pi * pk.radius.array().cube()).sum();
   const std::vector<Index> region(static_cast<std::size_t>(fe.num_elements()), -1);
   TransferredFields tf = transfer_fields(fe, fs, region, plan, pk, DeSet{});
   Vec3 replaced = Vec3::Zero();

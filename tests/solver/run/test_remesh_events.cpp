@@ -2,9 +2,9 @@
 // momentum across an event, a substitution inside a uniformly moving body changes
 // nothing, both coalescence modes on a two-event case, and the reduced notched plate
 // (data/cases/small/02_notched_plate.yaml) reaches its expected outcome.
-#include "shared/io/calibration_recipes.hpp"
 #include "shared/config/parameters.hpp"
 #include "shared/io/calibration_cache.hpp"
+#include "shared/io/calibration_recipes.hpp"
 #include "shared/io/h5.hpp"
 #include "shared/util/error.hpp"
 #include "solver/common/state_archive.hpp"
