@@ -11,16 +11,22 @@ add_dependencies(test_solver_run solver)
 # scripts/compare_results.py: every dataset and attribute of results.h5, every value of
 # summary.json, wall times excluded.
 #
-# Tolerance by build. The release preset's flags reproduce the reference bitwise. The
-# debug and asan builds give other bits: deterministic within each build (two asan runs
-# are bitwise equal), but the compiled arithmetic differs with the flags (-O0 / -O2
-# against -O3, no -march=x86-64-v2): the FE stable step at t = 0 (summary.json dt_fe)
-# already differs by one ulp, and the differences grow through the run, to a worst
-# |a - b| of 3.75e-8 (debug) and 2.84e-8 (asan) times the largest |value| of its dataset,
-# both in /frames/10/de/rotation at the last frame (--scaled-rtol; an element-wise
-# --rtol does not work here: values at round-off level around zero, such as the y
-# displacements across the symmetry plane, change sign). Each tolerance below is that
-# measured worst rounded up to two digits. Other flags are not measured: bitwise.
+# Tolerance by build. The release preset's flags reproduce the reference bitwise (run to
+# run, and with --threads 2). The debug and asan builds give other bits, deterministic
+# within each build: solver/fem/element_kernels.cpp also compiles its force kernels for
+# x86-64-v3 (target_clones, chosen at load time on a CPU with AVX2/FMA, as the one the
+# reference was made on), and in that clone GCC fuses a*b + c into FMA instructions (its
+# default -ffp-contract=fast holds for C++ in ISO mode too) as far as the optimiser
+# gets: 168 in the release build's h8 kernel, 6 at the asan build's -O2, none at -O0. A
+# release build with -ffp-contract=off gives bitwise the debug build's results. The FE
+# stable step at t = 0 (summary.json dt_fe) already differs by one ulp, and the
+# differences grow through the run, to a worst |a - b| of 3.75e-8 (debug) and 2.84e-8
+# (asan) times the largest |value| of its dataset, both in /frames/10/de/rotation at the
+# last frame (--scaled-rtol; an element-wise --rtol does not work here: values at
+# round-off level around zero, such as the y displacements across the symmetry plane,
+# change sign). Each tolerance below is that measured worst rounded up to two digits.
+# Other flags are not measured: bitwise. (On a CPU without AVX2/FMA the default clone
+# runs, without FMAs, and the release build would not match this reference bitwise.)
 set(FDEM_PYTHON3 /usr/bin/python3 CACHE FILEPATH
     "Python with h5py and numpy (Debian python3-h5py, python3-numpy) for scripts/*.py")
 set(reference_case small_02_notched_plate)
