@@ -1,7 +1,7 @@
 // The stages of a substitution event, each on its own on a small box of H8 cells with
 // synthetic data (no calibration): the selection's piece split and plan, the filler's
-// errors, the transfer's momentum, the junction's bonds and rest states, the correction's
-// movable set.
+// errors and its retry, the transfer's momentum, the junction's bonds and rest states, the
+// correction's movable set.
 #include "shared/mesh/boundary_shell.hpp"
 #include "shared/mesh/generators.hpp"
 #include "solver/fem/fem_model.hpp"
@@ -114,6 +114,50 @@ TEST(Filler, APartThatPacksCarriesTheMassOfItsElements) {
       (f.region.density * 4.0 / 3.0 * std::numbers::pi * pk.radius.array().cube()).sum();
   EXPECT_NEAR(mass, 7800.0 * 2 * 0.003 * 0.003 * 0.003, 1e-12 * mass);
   EXPECT_TRUE(f.template_ids.empty());
+}
+
+TEST(Filler, ARelaxationThatStopsShortIsRetriedLooserWithMoreSweeps) {
+  const VolumeMesh mesh = box_mesh();
+  const FaceAdjacency adjacency = build_face_adjacency(mesh);
+  EventPlan plan;
+  plan.new_elements = {cell(0, 0, 0), cell(1, 0, 0)};
+  plan.pack_elements = plan.new_elements;
+  CookConfig cook;
+  cook.radii.mean = 0.6e-3;
+  cook.radii.spread = 0.25;
+  cook.seed = 3;
+  cook.bond_gap_factor = 0.1; // a fixed ε: the looser packing bonds as well
+  const std::vector<Index> region(static_cast<std::size_t>(mesh.num_elements()), -1);
+  // A sweep limit m the cooker alone fails with at the target fraction but meets, doubled,
+  // 0.02 looser: the filler's one retry.
+  int m = 0;
+  PackedRegion looser;
+  for (int k = 1; k <= 64 && m == 0; ++k) {
+    CookConfig first = cook;
+    first.max_sweeps = k;
+    try {
+      pack_region(mesh, adjacency, plan.pack_elements, first, 7800.0, "test");
+      continue;
+    } catch (const RuntimeError&) {
+    }
+    CookConfig retry = first;
+    retry.volume_fraction -= 0.02;
+    retry.max_sweeps *= 2;
+    try {
+      looser = pack_region(mesh, adjacency, plan.pack_elements, retry, 7800.0, "test");
+      m = k;
+    } catch (const RuntimeError&) {
+    }
+  }
+  ASSERT_GT(m, 0) << "no sweep limit between 1 and 64 separates the two attempts";
+  cook.max_sweeps = m;
+  const Filling f = fill_with_cooker(mesh, adjacency, plan, cook, 7800.0, {}, region, {}, false);
+  EXPECT_EQ(f.region.packing.position, looser.packing.position);
+  EXPECT_EQ(f.region.packing.pairs, looser.packing.pairs);
+  // Short of what even the retry needs: not packable, nothing half made.
+  cook.max_sweeps = 1;
+  EXPECT_THROW(fill_with_cooker(mesh, adjacency, plan, cook, 7800.0, {}, region, {}, false),
+               RegionNotPackable);
 }
 
 TEST(Transfer, TheNewDesCarryExactlyTheMomentumOfTheElementsTheyReplace) {
