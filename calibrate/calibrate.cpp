@@ -128,93 +128,88 @@ VerifyResult run_verification(const CalibrateOptions& o, const CalibrationEntry&
   return verify_calibration(e, vo);
 }
 
-} // namespace
+// The entry as text or JSON, then, with --verify, its verification.
+void report_entry(const CalibrateOptions& o, const CalibrationEntry& e, std::ostream& out) {
+  if (o.json)
+    out << to_json(e) << '\n';
+  else
+    print_entry(out, e);
+  if (o.verify) {
+    const VerifyResult v = run_verification(o, e);
+    if (!o.json) print_verification(out, v, e);
+    if (!v.pass()) throw_runtime("verification failed");
+  }
+}
 
-int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
-                  std::ostream& out) {
-  if (o.threads > 0) omp_set_num_threads(static_cast<int>(o.threads));
-  CalibrationCache cache = CalibrationCache::open(o.cache);
-
+// --list and --show: answered from the cache alone. False when neither was asked.
+bool answer_from_cache(const CalibrateOptions& o, const CalibrationCache& cache,
+                       std::ostream& out) {
   if (o.list) {
     for (const std::string& key : cache.keys()) out << key << '\n';
-    return exit_ok;
+    return true;
   }
-  if (!o.show.empty()) {
-    const std::optional<CalibrationEntry> e = cache.find(o.show);
-    if (!e) throw_input(o.cache, ": no entry '", o.show, "' (calibrate --list shows the keys)");
-    if (o.json)
-      out << to_json(*e) << '\n';
-    else
-      print_entry(out, *e);
-    return exit_ok;
+  if (o.show.empty()) return false;
+  const std::optional<CalibrationEntry> e = cache.find(o.show);
+  if (!e) throw_input(o.cache, ": no entry '", o.show, "' (calibrate --list shows the keys)");
+  if (o.json)
+    out << to_json(*e) << '\n';
+  else
+    print_entry(out, *e);
+  return true;
+}
+
+// A cached entry for `key` that serves the request (with --strength, one that has its
+// failure strain), reported; false when there is none or --force.
+bool serve_cached(const CalibrateOptions& o, const CalibrationCache& cache, const std::string& key,
+                  std::ostream& out) {
+  if (o.force) return false;
+  const std::optional<CalibrationEntry> e = cache.find(key);
+  if (!e) return false;
+  log::info("found in ", o.cache, ": ", key);
+  const bool strength_ok = !(o.strength > 0.0) || (!std::isnan(e->failure_strain) &&
+                                                   e->tensile_strength_target == o.strength);
+  if (!strength_ok) {
+    log::info("the cached entry has no failure strain for --strength ", o.strength,
+              ": recalibrating");
+    return false;
   }
-  if (!(o.E > 0.0) || o.nu <= -1.0)
-    throw_input("calibrate: give the target --E (Pa) and --nu, or --list, or --show KEY");
-  if (!(o.r_mu_max > o.r_mu_min))
-    throw_input("--r-mu-min ", o.r_mu_min, " must be below --r-mu-max ", o.r_mu_max);
+  report_entry(o, *e, out);
+  return true;
+}
 
-  const CalibrationRecipe recipe = recipe_by_name(o.recipe);
-  const std::string key = calibration_key(recipe, o.nu_mu, o.E, o.nu);
-  const ScopedTimer total;
-
-  if (!o.force) {
-    if (const std::optional<CalibrationEntry> e = cache.find(key)) {
-      log::info("found in ", o.cache, ": ", key);
-      const bool strength_ok = !(o.strength > 0.0) || (!std::isnan(e->failure_strain) &&
-                                                       e->tensile_strength_target == o.strength);
-      if (strength_ok) {
-        if (o.json)
-          out << to_json(*e) << '\n';
-        else
-          print_entry(out, *e);
-        if (o.verify) {
-          const VerifyResult v = run_verification(o, *e);
-          if (!o.json) print_verification(out, v, *e);
-          if (!v.pass()) throw_runtime("verification failed");
-        }
-        return exit_ok;
-      }
-      log::info("the cached entry has no failure strain for --strength ", o.strength,
-                ": recalibrating");
-    }
-  }
-
+// The options of the blocks, the tension test, the ν scan and the fit, validated.
+struct FitSetup {
   BlockOptions block;
-  block.particles = o.particles;
-  block.aspect = o.aspect;
-  block.threads = static_cast<int>(o.threads);
   TensionTestOptions test;
-  test.solver = linear_solver_from_string(o.solver);
-  test.end_slab = o.end_slab;
-  test.central_fraction = o.central_fraction;
-  test.lateral_margin = o.lateral_margin;
-  ScanOptions scan_options;
-  scan_options.r_mu_min = o.r_mu_min;
-  scan_options.r_mu_max = o.r_mu_max;
-  scan_options.points = static_cast<int>(o.scan_points);
-  FitOptions fit_options;
-  fit_options.nu_tolerance = o.nu_tolerance;
-  fit_options.max_evaluations = static_cast<int>(o.max_evaluations);
-  block.validate();
-  test.validate();
-  scan_options.validate();
-  fit_options.validate();
+  ScanOptions scan;
+  FitOptions fit;
+};
 
-  // Out of reach? Decided from the cached scan before any packing.
-  const std::string scan_key =
-      range_scan_key(recipe, o.nu_mu, block, static_cast<std::uint64_t>(o.seed),
-                     static_cast<int>(o.seeds), scan_options, test);
-  std::optional<NuRangeScan> scan = find_range_scan(o.cache, scan_key);
-  if (scan) {
-    log::info("reachable nu range of recipe '", recipe.name, "' (cached): ", describe_range(*scan));
-    check_reachable(*scan, o.nu, recipe.name);
-  }
+FitSetup fit_setup(const CalibrateOptions& o) {
+  FitSetup f;
+  f.block.particles = o.particles;
+  f.block.aspect = o.aspect;
+  f.block.threads = static_cast<int>(o.threads);
+  f.test.solver = linear_solver_from_string(o.solver);
+  f.test.end_slab = o.end_slab;
+  f.test.central_fraction = o.central_fraction;
+  f.test.lateral_margin = o.lateral_margin;
+  f.scan.r_mu_min = o.r_mu_min;
+  f.scan.r_mu_max = o.r_mu_max;
+  f.scan.points = static_cast<int>(o.scan_points);
+  f.fit.nu_tolerance = o.nu_tolerance;
+  f.fit.max_evaluations = static_cast<int>(o.max_evaluations);
+  f.block.validate();
+  f.test.validate();
+  f.scan.validate();
+  f.fit.validate();
+  return f;
+}
 
-  std::vector<std::uint64_t> seeds(static_cast<std::size_t>(o.seeds));
-  std::iota(seeds.begin(), seeds.end(), static_cast<std::uint64_t>(o.seed));
-  const ScopedTimer pack_timer;
-  ReferenceEnsemble ensemble = ReferenceEnsemble::pack(recipe, block, test, o.nu_mu, seeds);
-  const double pack_seconds = pack_timer.seconds();
+ReferenceEnsemble pack_ensemble(const CalibrationRecipe& recipe, const FitSetup& f,
+                                const CalibrateOptions& o,
+                                const std::vector<std::uint64_t>& seeds) {
+  ReferenceEnsemble ensemble = ReferenceEnsemble::pack(recipe, f.block, f.test, o.nu_mu, seeds);
   double cook_seconds = 0.0, assembly_seconds = 0.0;
   Index dropped = 0;
   for (std::size_t k = 0; k < ensemble.size(); ++k) {
@@ -225,24 +220,13 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
   log::info(ensemble.size(), " reference blocks of ", ensemble.mean_particles(),
             " spheres (mean), ", dropped, " spheres outside the bonded cluster in all; packed in ",
             cook_seconds, " s, assembled in ", assembly_seconds, " s");
+  return ensemble;
+}
 
-  const ScopedTimer scan_timer;
-  double scan_seconds = 0.0;
-  if (!scan) {
-    scan = scan_nu_range(ensemble, scan_options);
-    scan_seconds = scan_timer.seconds();
-    put_range_scan(o.cache, scan_key, *scan);
-    log::info("reachable nu range of recipe '", recipe.name, "': ", describe_range(*scan), " (",
-              scan_seconds, " s; cached)");
-    check_reachable(*scan, o.nu, recipe.name);
-  }
-
-  const ScopedTimer fit_timer;
-  const FitResult fit = fit_micro_parameters(ensemble, *scan, o.E, o.nu, fit_options);
-  const double fit_seconds = fit_timer.seconds();
-  log::info("fit: r_mu = ", fit.r_mu, ", E_mu = ", fit.E_mu, " Pa after ", fit.evaluations,
-            " NLopt evaluations (", fit_seconds, " s)");
-
+// The entry of a fit: targets, micro parameters, what they achieve over the seeds, and the
+// ε the recipe's rule found (for packing regions alike with a fixed ε).
+CalibrationEntry entry_of(const CalibrateOptions& o, const CalibrationRecipe& recipe,
+                          const FitResult& fit, const ReferenceEnsemble& ensemble) {
   CalibrationEntry entry;
   entry.recipe = recipe;
   entry.nu_mu = o.nu_mu;
@@ -254,41 +238,94 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
   entry.nu = fit.achieved.poisson_mean;
   entry.E_spread = fit.achieved.young_spread;
   entry.nu_spread = fit.achieved.poisson_spread;
-  {
-    // The ε the recipe's rule found, for packing regions alike with a fixed ε.
-    std::vector<double> eps;
-    for (std::size_t k = 0; k < ensemble.size(); ++k)
-      eps.push_back(ensemble.member(k).packing.meta.quality.at("gap_factor"));
-    const double mean = std::accumulate(eps.begin(), eps.end(), 0.0) / double(eps.size());
-    double ss = 0.0;
-    for (const double x : eps) ss += (x - mean) * (x - mean);
-    entry.bond_gap_factor = mean;
-    entry.bond_gap_factor_spread = eps.size() > 1 ? std::sqrt(ss / double(eps.size() - 1)) : 0.0;
-  }
+  std::vector<double> eps;
+  for (std::size_t k = 0; k < ensemble.size(); ++k)
+    eps.push_back(ensemble.member(k).packing.meta.quality.at("gap_factor"));
+  const double mean = std::accumulate(eps.begin(), eps.end(), 0.0) / double(eps.size());
+  double ss = 0.0;
+  for (const double x : eps) ss += (x - mean) * (x - mean);
+  entry.bond_gap_factor = mean;
+  entry.bond_gap_factor_spread = eps.size() > 1 ? std::sqrt(ss / double(eps.size() - 1)) : 0.0;
   entry.n_particles = ensemble.mean_particles();
   entry.n_seeds = static_cast<Index>(ensemble.size());
   entry.block_size = ensemble.mean_block_size_in_radii();
   entry.version = version();
+  return entry;
+}
 
-  double strength_seconds = 0.0;
-  std::ostringstream strength_text;
-  if (o.strength > 0.0) {
-    const ScopedTimer strength_timer;
-    BlockOptions sb = block;
-    sb.particles = o.strength_particles;
-    ReferenceEnsemble weak = ReferenceEnsemble::pack(recipe, sb, test, o.nu_mu, seeds);
-    StrengthOptions so;
-    so.max_breaks = o.strength_max_breaks;
-    const StrengthResult s = fit_failure_strain(weak, fit.E_mu, fit.r_mu, o.strength, so);
-    strength_seconds = strength_timer.seconds();
-    entry.failure_strain = s.failure_strain;
-    entry.tensile_strength_target = o.strength;
-    strength_text << "failure_strain_blocks: " << weak.size() << " x " << weak.mean_particles()
-                  << " spheres\nstrength_spread: " << s.strength_spread << '\n';
-    log::info("failure strain ", s.failure_strain, " for a tensile strength of ", o.strength,
-              " Pa (seed spread ", s.strength_spread, " Pa, ", strength_seconds, " s)");
+// --strength: the failure strain of blocks of --strength-particles for the fitted
+// parameters, into the entry; its text for the entry's config. Returns the seconds.
+double add_failure_strain(const CalibrateOptions& o, const CalibrationRecipe& recipe,
+                          const FitSetup& f, const std::vector<std::uint64_t>& seeds,
+                          CalibrationEntry& entry, std::ostream& text) {
+  const ScopedTimer timer;
+  BlockOptions sb = f.block;
+  sb.particles = o.strength_particles;
+  ReferenceEnsemble weak = ReferenceEnsemble::pack(recipe, sb, f.test, o.nu_mu, seeds);
+  StrengthOptions so;
+  so.max_breaks = o.strength_max_breaks;
+  const StrengthResult s = fit_failure_strain(weak, entry.E_mu, entry.r_mu, o.strength, so);
+  const double seconds = timer.seconds();
+  entry.failure_strain = s.failure_strain;
+  entry.tensile_strength_target = o.strength;
+  text << "failure_strain_blocks: " << weak.size() << " x " << weak.mean_particles()
+       << " spheres\nstrength_spread: " << s.strength_spread << '\n';
+  log::info("failure strain ", s.failure_strain, " for a tensile strength of ", o.strength,
+            " Pa (seed spread ", s.strength_spread, " Pa, ", seconds, " s)");
+  return seconds;
+}
+
+} // namespace
+
+int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
+                  std::ostream& out) {
+  if (o.threads > 0) omp_set_num_threads(static_cast<int>(o.threads));
+  CalibrationCache cache = CalibrationCache::open(o.cache);
+  if (answer_from_cache(o, cache, out)) return exit_ok;
+  if (!(o.E > 0.0) || o.nu <= -1.0)
+    throw_input("calibrate: give the target --E (Pa) and --nu, or --list, or --show KEY");
+  if (!(o.r_mu_max > o.r_mu_min))
+    throw_input("--r-mu-min ", o.r_mu_min, " must be below --r-mu-max ", o.r_mu_max);
+  const CalibrationRecipe recipe = recipe_by_name(o.recipe);
+  const std::string key = calibration_key(recipe, o.nu_mu, o.E, o.nu);
+  const ScopedTimer total;
+  if (serve_cached(o, cache, key, out)) return exit_ok;
+  const FitSetup setup = fit_setup(o);
+
+  // Out of reach? Decided from the cached scan before any packing.
+  const std::string scan_key =
+      range_scan_key(recipe, o.nu_mu, setup.block, static_cast<std::uint64_t>(o.seed),
+                     static_cast<int>(o.seeds), setup.scan, setup.test);
+  std::optional<NuRangeScan> scan = find_range_scan(o.cache, scan_key);
+  if (scan) {
+    log::info("reachable nu range of recipe '", recipe.name, "' (cached): ", describe_range(*scan));
+    check_reachable(*scan, o.nu, recipe.name);
   }
+  std::vector<std::uint64_t> seeds(static_cast<std::size_t>(o.seeds));
+  std::iota(seeds.begin(), seeds.end(), static_cast<std::uint64_t>(o.seed));
+  const ScopedTimer pack_timer;
+  ReferenceEnsemble ensemble = pack_ensemble(recipe, setup, o, seeds);
+  const double pack_seconds = pack_timer.seconds();
+  const ScopedTimer scan_timer;
+  double scan_seconds = 0.0;
+  if (!scan) {
+    scan = scan_nu_range(ensemble, setup.scan);
+    scan_seconds = scan_timer.seconds();
+    put_range_scan(o.cache, scan_key, *scan);
+    log::info("reachable nu range of recipe '", recipe.name, "': ", describe_range(*scan), " (",
+              scan_seconds, " s; cached)");
+    check_reachable(*scan, o.nu, recipe.name);
+  }
+  const ScopedTimer fit_timer;
+  const FitResult fit = fit_micro_parameters(ensemble, *scan, o.E, o.nu, setup.fit);
+  const double fit_seconds = fit_timer.seconds();
+  log::info("fit: r_mu = ", fit.r_mu, ", E_mu = ", fit.E_mu, " Pa after ", fit.evaluations,
+            " NLopt evaluations (", fit_seconds, " s)");
 
+  CalibrationEntry entry = entry_of(o, recipe, fit, ensemble);
+  std::ostringstream strength_text;
+  const double strength_seconds =
+      o.strength > 0.0 ? add_failure_strain(o, recipe, setup, seeds, entry, strength_text) : 0.0;
   std::ostringstream config;
   config << resolved_config << "scan_seconds: " << scan_seconds
          << "\nfit_evaluations: " << fit.evaluations << '\n'
@@ -300,16 +337,7 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
   log::info("stored in ", o.cache, " (", total.seconds(), " s in all: packing ", pack_seconds,
             " s, scan ", scan_seconds, " s, fit ", fit_seconds, " s, failure ", strength_seconds,
             " s; ", ensemble.solves(), " static solves)");
-
-  if (o.json)
-    out << to_json(*stored) << '\n';
-  else
-    print_entry(out, *stored);
-  if (o.verify) {
-    const VerifyResult v = run_verification(o, *stored);
-    if (!o.json) print_verification(out, v, *stored);
-    if (!v.pass()) throw_runtime("verification failed");
-  }
+  report_entry(o, *stored, out);
   return exit_ok;
 }
 

@@ -747,7 +747,9 @@ std::string fmt_stats(const Stats& s) {
   return buf;
 }
 
-std::string report(const SetUp& su, const std::vector<Row>& rows, double total_seconds) {
+// The set-up: bar, packings, interface, load, steps.
+void report_setup(std::ostringstream& s, const SetUp& su, const std::vector<Row>& rows,
+                  double total_seconds) {
   const Options& o = su.opt;
   const Layout& l = su.layout;
   const double mm = 1e3;
@@ -769,7 +771,6 @@ std::string report(const SetUp& su, const std::vector<Row>& rows, double total_s
     held += (pk.roller_x.size() + pk.roller_y.size() + pk.roller_xy.size()) / n;
     cook += pk.cook_seconds;
   }
-  std::ostringstream s;
   char buf[1024];
   s << "Set-up (`bench_wave_reflection" << (o.quick ? " --quick" : "") << "`):\n\n";
   std::snprintf(
@@ -839,6 +840,11 @@ std::string report(const SetUp& su, const std::vector<Row>& rows, double total_s
                 su.dt, o.safety, su.dt_fe, long(fewest), long(most), total_seconds, o.threads,
                 o.threads > 1 ? "s" : "");
   s << buf;
+}
+
+// The reflection per wavelength, and what its columns mean.
+void report_table(std::ostringstream& s, const SetUp& su, const std::vector<Row>& rows) {
+  char buf[1024];
   s << "| λ/d | f (kHz) | R lever arm | R eq. 24 | R chain oracle | R_imp (c_DE/c_FE) | T₁, T₂ "
        "| check: FE h₁ → 1.5 h₁, R / oracle | wall s per run: lever arm / eq. 24 / all-FE |\n"
        "|---|---|---|---|---|---|---|---|---|\n";
@@ -891,6 +897,11 @@ std::string report(const SetUp& su, const std::vector<Row>& rows, double total_s
        "same places (lever arm, mean over packings). Check: the all-FE bar whose elements "
        "grow to 1.5 h₁ at the interface, |R| (phase) measured the same way, against the "
        "exact chain oracle.\n\n";
+}
+
+// |R| of each packing.
+void report_per_packing(std::ostringstream& s, const SetUp& su, const std::vector<Row>& rows) {
+  char buf[1024];
   s << "Per packing, |R| lever arm / eq. 24 (phase of the lever-arm R):\n\n| seed |";
   for (const Row& r : rows) s << " λ/d = " << r.ratio << " |";
   s << "\n|---|";
@@ -906,6 +917,13 @@ std::string report(const SetUp& su, const std::vector<Row>& rows, double total_s
     }
     s << '\n';
   }
+}
+
+std::string report(const SetUp& su, const std::vector<Row>& rows, double total_seconds) {
+  std::ostringstream s;
+  report_setup(s, su, rows, total_seconds);
+  report_table(s, su, rows);
+  report_per_packing(s, su, rows);
   return s.str();
 }
 
