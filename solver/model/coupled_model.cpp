@@ -176,7 +176,6 @@ void CoupledModel::install_de(const DeSet& a) {
   de_->set_velocities(a.velocity, a.angular_velocity);
   de_region_ = a.region;
   de_template_ = a.template_id;
-  de_template_.resize(a.region.size(), -1);
   de_bc_index_.clear();
   for (std::optional<KinematicBC>& bc : de_conditions_(a.reference, a.radius))
     de_bc_index_.push_back(bc ? de_->add_boundary_condition(std::move(*bc)) : -1);

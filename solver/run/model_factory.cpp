@@ -164,11 +164,6 @@ std::vector<Index> select_particles(const BoundarySection& b, const MatX3d& refe
   return out;
 }
 
-// The failure law's name, as FailureCriterion::from_name knows it.
-const char* failure_name(FailureLaw law) {
-  return law == FailureLaw::beam_stress ? "beam_stress" : "axial_strain";
-}
-
 KinematicBC de_condition_of(const BoundarySection& b, std::vector<Index> particles) {
   KinematicBC bc(b.name, std::move(particles));
   if (b.kind == ConditionKind::symmetry) {
@@ -257,12 +252,14 @@ std::optional<DeCalibration> look_up_calibration(const CaseFile& c, const fs::pa
     double threshold = d.failure_threshold;
     if (threshold < 0.0) {
       if (d.failure != FailureLaw::axial_strain || !std::isfinite(cal->failure_strain))
-        throw_input("de.failure_threshold: required for failure ", failure_name(d.failure),
+        throw_input("de.failure_threshold: required for failure ",
+                    d.failure == FailureLaw::beam_stress ? "beam_stress" : "axial_strain",
                     " (the calibration entry has no calibrated failure strain; run calibrate "
                     "with --strength to add one)");
       threshold = cal->failure_strain;
     }
-    p.failure = FailureCriterion::from_name(failure_name(d.failure), threshold);
+    p.failure = d.failure == FailureLaw::beam_stress ? FailureCriterion::beam_stress(threshold)
+                                                     : FailureCriterion::axial_strain(threshold);
   }
   return out;
 }

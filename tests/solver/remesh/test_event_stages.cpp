@@ -30,6 +30,22 @@ Index cell(Index x, Index y, Index z) {
   return x + 2 * y + 4 * z;
 }
 
+// A new part of two cells at z = 0, and spheres of 0.6 mm ± 25 % to fill it.
+EventPlan two_cell_plan() {
+  EventPlan plan;
+  plan.new_elements = {cell(0, 0, 0), cell(1, 0, 0)};
+  plan.pack_elements = plan.new_elements;
+  return plan;
+}
+
+CookConfig fine_cook() {
+  CookConfig cook;
+  cook.radii.mean = 0.6e-3;
+  cook.radii.spread = 0.25;
+  cook.seed = 3;
+  return cook;
+}
+
 } // namespace
 
 TEST(ExtendPieces, ASetTouchingItselfAlongAnEdgeSplitsIntoItsFaceConnectedPieces) {
@@ -99,13 +115,8 @@ TEST(Filler, AnEventsPartTooThinToPackIsNotPackableAndTheInitialRegionsErrorPass
 TEST(Filler, APartThatPacksCarriesTheMassOfItsElements) {
   const VolumeMesh mesh = box_mesh();
   const FaceAdjacency adjacency = build_face_adjacency(mesh);
-  EventPlan plan;
-  plan.new_elements = {cell(0, 0, 0), cell(1, 0, 0)};
-  plan.pack_elements = plan.new_elements;
-  CookConfig cook;
-  cook.radii.mean = 0.6e-3;
-  cook.radii.spread = 0.25;
-  cook.seed = 3;
+  const EventPlan plan = two_cell_plan();
+  CookConfig cook = fine_cook();
   const std::vector<Index> region(static_cast<std::size_t>(mesh.num_elements()), -1);
   const Filling f = fill_with_cooker(mesh, adjacency, plan, cook, 7800.0, {}, region, {}, false);
   const Packing& pk = f.region.packing;
@@ -119,13 +130,8 @@ TEST(Filler, APartThatPacksCarriesTheMassOfItsElements) {
 TEST(Filler, ARelaxationThatStopsShortIsRetriedLooserWithMoreSweeps) {
   const VolumeMesh mesh = box_mesh();
   const FaceAdjacency adjacency = build_face_adjacency(mesh);
-  EventPlan plan;
-  plan.new_elements = {cell(0, 0, 0), cell(1, 0, 0)};
-  plan.pack_elements = plan.new_elements;
-  CookConfig cook;
-  cook.radii.mean = 0.6e-3;
-  cook.radii.spread = 0.25;
-  cook.seed = 3;
+  const EventPlan plan = two_cell_plan();
+  CookConfig cook = fine_cook();
   cook.bond_gap_factor = 0.1; // a fixed ε: the looser packing bonds as well
   const std::vector<Index> region(static_cast<std::size_t>(mesh.num_elements()), -1);
   // A sweep limit m the cooker alone fails with at the target fraction but meets, doubled,
