@@ -2,7 +2,29 @@
 
 #include "shared/util/error.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace fdem {
+
+namespace {
+
+// At its relaxed state to round-off (elongation, bending and twist measures of
+// beam_kernel.hpp below 1e-12), where the geometric terms of the tangent vanish.
+bool relaxed(const BeamStiffness& k, const BeamEnds& ends, const Vec3& x_i, const Quat& q_i,
+             const Vec3& x_j, const Quat& q_j) {
+  const Vec3 d = x_j - x_i;
+  const double l = d.norm();
+  const Vec3 x = d / l;
+  const Vec3 n_i = q_i * ends.axis_i, n_j = q_j * ends.axis_j;
+  const Vec3 p_i = q_i * ends.perp_i, p_j = q_j * ends.perp_j;
+  const double tau = 0.5 * (n_i.cross(p_i).dot(p_j) - p_i.dot(n_j.cross(p_j)));
+  constexpr double tol = 1e-12;
+  return std::abs(l - k.length) <= tol * k.length && x.cross(n_i).norm() <= tol &&
+         x.cross(n_j).norm() <= tol && std::abs(tau) <= tol;
+}
+
+} // namespace
 
 Eigen::SparseMatrix<double>
 assemble_beam_tangent(const MatX3d& position, const std::vector<Quat>& orientation,
@@ -16,14 +38,19 @@ assemble_beam_tangent(const MatX3d& position, const std::vector<Quat>& orientati
                 " orientations, ", nb, " beams with ", stiffness.size(), " stiffnesses, ",
                 ends.size(), " end frames and ", broken.size(), " broken flags");
   std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(static_cast<std::size_t>(144 * nb));
+  const Index kept =
+      broken.empty() ? nb : static_cast<Index>(std::count(broken.begin(), broken.end(), 0));
+  triplets.reserve(static_cast<std::size_t>(144 * kept));
   for (Index b = 0; b < nb; ++b) {
     if (!broken.empty() && broken[b]) continue;
     const Index i = pairs(b, 0), j = pairs(b, 1);
     if (i < 0 || j < 0 || i >= np || j >= np)
       throw_input("assemble_beam_tangent: beam ", b, " = (", i, ", ", j, ") out of range");
-    const Matrix12d k = beam_tangent(stiffness[b], ends[b], position.row(i).transpose(),
-                                     orientation[i], position.row(j).transpose(), orientation[j]);
+    const Vec3 x_i = position.row(i).transpose(), x_j = position.row(j).transpose();
+    const Matrix12d k =
+        relaxed(stiffness[b], ends[b], x_i, orientation[i], x_j, orientation[j])
+            ? frame_element_tangent(stiffness[b], x_j - x_i)
+            : beam_tangent(stiffness[b], ends[b], x_i, orientation[i], x_j, orientation[j]);
     const Index base[2] = {6 * i, 6 * j};
     for (int r = 0; r < 12; ++r)
       for (int c = 0; c < 12; ++c)

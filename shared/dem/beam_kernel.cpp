@@ -118,10 +118,28 @@ Matrix12d beam_tangent(const BeamStiffness& k, const BeamEnds& ends, const Vec3&
   return tangent;
 }
 
+Matrix12d frame_element_tangent(const BeamStiffness& k, const Vec3& axis) {
+  // The textbook element (beam_kernel.hpp, "SIGNS OF EQ. 10") in world axes: with the
+  // circular section the bending blocks are isotropic about X, so only X enters.
+  const Vec3 x = axis.normalized();
+  const Mat3 xx = x * x.transpose();
+  const Mat3 perp = Mat3::Identity() - xx;
+  const Mat3 s = skew(x);
+  const double l = k.length;
+  const Mat3 uu = k.axial * xx + (6.0 * k.bending / (l * l)) * perp; // ES/l, 12EI/l³
+  const Mat3 ut = (3.0 * k.bending / l) * s;                         // 6EI/l² [X]×
+  const Mat3 tt_same = k.torsion * xx + 2.0 * k.bending * perp;      // G I_O/l, 4EI/l
+  const Mat3 tt_other = -k.torsion * xx + k.bending * perp;          // 2EI/l
+  Matrix12d t;
+  t << uu, -ut, -uu, -ut,         //
+      ut, tt_same, -ut, tt_other, //
+      -uu, ut, uu, ut,            //
+      ut, tt_other, -ut, tt_same;
+  return t;
+}
+
 Matrix12d beam_reference_tangent(const BeamStiffness& k, const Vec3& d) {
-  const Quat identity = Quat::Identity();
-  const BeamEnds ends = bond_beam(Vec3::Zero(), identity, d, identity);
-  return beam_tangent(k, ends, Vec3::Zero(), identity, d, identity);
+  return frame_element_tangent(k, d);
 }
 
 } // namespace fdem

@@ -2,7 +2,9 @@
 
 #include "shared/util/error.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
+#include <numeric>
 
 namespace fdem {
 
@@ -34,73 +36,203 @@ LagrangeCoupling::LagrangeCoupling(CouplingInterface interface, const FemModel& 
     arm_.push_back(lever_arm_ ? Vec3(cp.point - ps.reference.row(cp.particle).transpose())
                               : Vec3::Zero());
   }
-  // Rows sharing an FE node couple in L; gather, per node, the points that use it.
-  std::vector<std::vector<std::pair<Index, double>>> node_points(static_cast<std::size_t>(n_nodes));
   for (Index k = 0; k < p_count; ++k) {
     const CouplingPoint& cp = interface_.points[static_cast<std::size_t>(k)];
     for (int a = 0; a < cp.num_nodes; ++a)
-      if (cp.shape[a] != 0.0)
-        node_points[static_cast<std::size_t>(cp.nodes[a])].emplace_back(k, cp.shape[a]);
+      if (cp.shape[a] != 0.0) touched_nodes_.push_back(cp.nodes[a]);
   }
-  for (Index i = 0; i < n_nodes; ++i)
-    if (!node_points[static_cast<std::size_t>(i)].empty()) touched_nodes_.push_back(i);
-
-  std::vector<Eigen::Triplet<double>> t;
-  std::vector<double> diag(static_cast<std::size_t>(3 * p_count), 0.0);
-  auto add = [&](Index r, Index c, double v) {
-    t.emplace_back(r, c, v);
-    if (r == c) diag[static_cast<std::size_t>(r)] += v;
-  };
-  for (const Index i : touched_nodes_)
-    for (int c = 0; c < 3; ++c) {
-      const double w = fe_inv_mass(fe, fs, i, c);
-      if (w == 0.0) continue;
-      for (const auto& [k, nk] : node_points[static_cast<std::size_t>(i)])
-        for (const auto& [l, nl] : node_points[static_cast<std::size_t>(i)])
-          add(3 * k + c, 3 * l + c, nk * nl * w);
-    }
-  for (Index k = 0; k < p_count; ++k) {
-    const Index p = interface_.points[static_cast<std::size_t>(k)].particle;
-    for (int c = 0; c < 3; ++c)
-      if (!de.translation_prescribed(p, c)) add(3 * k + c, 3 * k + c, 1.0 / ps.mass[p]);
-    if (lever_arm_ && !de.rotation_prescribed(p)) {
-      // [d]× I⁻¹ [d]×ᵀ
-      const Mat3 s = skew(arm_[static_cast<std::size_t>(k)]);
-      const Mat3 block = s * s.transpose() / ps.inertia[p];
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c)
-          if (block(r, c) != 0.0) t.emplace_back(3 * k + r, 3 * k + c, block(r, c));
-    }
-  }
+  std::sort(touched_nodes_.begin(), touched_nodes_.end());
+  touched_nodes_.erase(std::unique(touched_nodes_.begin(), touched_nodes_.end()),
+                       touched_nodes_.end());
   // A row is inert (a unit pivot, decoupled from the others, with W = 0 gives Λ = 0) when
   // nothing can meet it, or when the DE's own translation along it follows a condition:
   // the condition holds it, and the coupling could only pull the face to it, through the
   // FE nodes off the condition's plane and the DE's rotation, with a large multiplier of
   // alternating sign and spurious work (docs/remeshing.md, "Parts cut from one packing").
+  // A DE whose translation is free has 1/m on the row's diagonal, so only the second case
+  // occurs with finite masses; the first is kept for a row that meets nothing at all.
   inert_.assign(static_cast<std::size_t>(3 * p_count), 0);
-  for (Index k = 0; k < p_count; ++k)
+  for (Index k = 0; k < p_count; ++k) {
+    const CouplingPoint& cp = interface_.points[static_cast<std::size_t>(k)];
     for (int c = 0; c < 3; ++c) {
-      const Index r = 3 * k + c;
-      const Index p = interface_.points[static_cast<std::size_t>(k)].particle;
-      if (!(diag[static_cast<std::size_t>(r)] > 0.0) || de.translation_prescribed(p, c)) {
-        inert_[static_cast<std::size_t>(r)] = 1;
+      double fe_diag = 0.0;
+      for (int a = 0; a < cp.num_nodes; ++a)
+        fe_diag += cp.shape[a] * cp.shape[a] * fe_inv_mass(fe, fs, cp.nodes[a], c);
+      const bool held = de.translation_prescribed(cp.particle, c);
+      const double de_diag = held ? 0.0 : 1.0 / ps.mass[cp.particle];
+      if (held || !(fe_diag + de_diag > 0.0)) {
+        inert_[static_cast<std::size_t>(3 * k + c)] = 1;
         ++inert_rows_;
       }
     }
-  std::erase_if(t, [&](const Eigen::Triplet<double>& e) {
-    return inert_[static_cast<std::size_t>(e.row())] || inert_[static_cast<std::size_t>(e.col())];
-  });
-  for (Index r = 0; r < 3 * p_count; ++r)
-    if (inert_[static_cast<std::size_t>(r)]) t.emplace_back(r, r, 1.0);
-  l_.resize(3 * p_count, 3 * p_count);
-  l_.setFromTriplets(t.begin(), t.end());
-  factor_ = std::make_shared<Eigen::SimplicialLLT<Eigen::SparseMatrix<double>>>();
-  factor_->compute(l_);
-  if (factor_->info() != Eigen::Success)
-    throw_runtime("coupling: L = C M^-1 C^T (", p_count,
-                  " points) is not positive definite; check the interface masses");
+  }
+  invert_de_blocks(de);
+  factorise_condensed(fe, fs);
   lambda_ = MatX3d::Zero(p_count, 3);
   fe_force_ = MatX3d::Zero(n_nodes, 3);
+}
+
+void LagrangeCoupling::invert_de_blocks(const DemModel& de) {
+  const ParticleState& ps = de.particles();
+  const Index p_count = num_points();
+  std::vector<Index> order(static_cast<std::size_t>(p_count));
+  std::iota(order.begin(), order.end(), Index{0});
+  const auto particle = [&](Index k) {
+    return interface_.points[static_cast<std::size_t>(k)].particle;
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](Index x, Index y) { return particle(x) < particle(y); });
+  for (std::size_t q = 0; q < order.size(); ++q) {
+    if (q == 0 || particle(order[q]) != particle(order[q - 1]))
+      group_begin_.push_back(static_cast<Index>(q));
+    group_points_.push_back(order[q]);
+  }
+  group_begin_.push_back(p_count);
+  for (std::size_t g = 0; g + 1 < group_begin_.size(); ++g) {
+    const Index first = group_begin_[g], m = group_begin_[g + 1] - first;
+    const Index p = particle(group_points_[static_cast<std::size_t>(first)]);
+    // D = C_DE M_DE⁻¹ C_DEᵀ on this DE's rows: (1/m) I on free translations plus
+    // [d_k]× I⁻¹ [d_l]×ᵀ through the rotation; inert rows as unit pivots.
+    Eigen::MatrixXd d = Eigen::MatrixXd::Zero(3 * m, 3 * m);
+    for (Index x = 0; x < m; ++x)
+      for (Index y = 0; y < m; ++y) {
+        const Index kx = group_points_[static_cast<std::size_t>(first + x)];
+        const Index ky = group_points_[static_cast<std::size_t>(first + y)];
+        for (int c = 0; c < 3; ++c)
+          if (!de.translation_prescribed(p, c)) d(3 * x + c, 3 * y + c) += 1.0 / ps.mass[p];
+        if (lever_arm_ && !de.rotation_prescribed(p))
+          d.block<3, 3>(3 * x, 3 * y) += skew(arm_[static_cast<std::size_t>(kx)]) *
+                                         skew(arm_[static_cast<std::size_t>(ky)]).transpose() /
+                                         ps.inertia[p];
+      }
+    for (Index x = 0; x < m; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const Index k = group_points_[static_cast<std::size_t>(first + x)];
+        if (!inert_[static_cast<std::size_t>(3 * k + c)]) continue;
+        d.row(3 * x + c).setZero();
+        d.col(3 * x + c).setZero();
+        d(3 * x + c, 3 * x + c) = 1.0;
+      }
+    Eigen::LLT<Eigen::MatrixXd> llt(d);
+    if (llt.info() != Eigen::Success)
+      throw_runtime("coupling: the DE block of L = C M^-1 C^T at DE ", p,
+                    " is not positive definite; check the DE masses and inertias");
+    const Eigen::MatrixXd inv = llt.solve(Eigen::MatrixXd::Identity(3 * m, 3 * m));
+    group_inverse_.push_back(de_inverse_.size());
+    de_inverse_.insert(de_inverse_.end(), inv.data(), inv.data() + inv.size());
+  }
+}
+
+void LagrangeCoupling::factorise_condensed(const FemModel& fe, const FemState& fs) {
+  const Index p_count = num_points();
+  const auto& points = interface_.points;
+  // Condensed dofs: the free components of the touched nodes, in node order.
+  std::vector<Index> node_dof(touched_nodes_.size() * 3, -1);
+  std::vector<double> dof_mass;
+  for (std::size_t s = 0; s < touched_nodes_.size(); ++s)
+    for (int c = 0; c < 3; ++c)
+      if (!fe.dof_constrained[static_cast<std::size_t>(3 * touched_nodes_[s] + c)]) {
+        node_dof[3 * s + static_cast<std::size_t>(c)] = num_condensed_++;
+        dof_mass.push_back(fs.mass[touched_nodes_[s]]);
+      }
+  dof_.assign(static_cast<std::size_t>(p_count), {});
+  for (Index k = 0; k < p_count; ++k) {
+    const CouplingPoint& cp = points[static_cast<std::size_t>(k)];
+    std::array<Index, 24>& dk = dof_[static_cast<std::size_t>(k)];
+    dk.fill(-1);
+    for (int a = 0; a < cp.num_nodes; ++a) {
+      if (cp.shape[a] == 0.0) continue;
+      const std::size_t s = static_cast<std::size_t>(
+          std::lower_bound(touched_nodes_.begin(), touched_nodes_.end(), cp.nodes[a]) -
+          touched_nodes_.begin());
+      for (int c = 0; c < 3; ++c)
+        if (!inert_[static_cast<std::size_t>(3 * k + c)])
+          dk[static_cast<std::size_t>(3 * a + c)] = node_dof[3 * s + static_cast<std::size_t>(c)];
+    }
+  }
+  // S = M_FE + Bᵀ D⁻¹ B, B_(k c),(node a, c) = N_a.
+  std::vector<Eigen::Triplet<double>> t;
+  for (Index i = 0; i < num_condensed_; ++i)
+    t.emplace_back(i, i, dof_mass[static_cast<std::size_t>(i)]);
+  for (std::size_t g = 0; g + 1 < group_begin_.size(); ++g) {
+    const Index first = group_begin_[g], m = group_begin_[g + 1] - first;
+    const double* inv = de_inverse_.data() + group_inverse_[g];
+    for (Index x = 0; x < m; ++x)
+      for (Index y = 0; y < m; ++y) {
+        const Index kx = group_points_[static_cast<std::size_t>(first + x)];
+        const Index ky = group_points_[static_cast<std::size_t>(first + y)];
+        const CouplingPoint& px = points[static_cast<std::size_t>(kx)];
+        const CouplingPoint& py = points[static_cast<std::size_t>(ky)];
+        const auto& dx = dof_[static_cast<std::size_t>(kx)];
+        const auto& dy = dof_[static_cast<std::size_t>(ky)];
+        for (int c = 0; c < 3; ++c)
+          for (int e = 0; e < 3; ++e) {
+            const double v = inv[(3 * y + e) * (3 * m) + 3 * x + c];
+            if (v == 0.0) continue;
+            for (int a = 0; a < px.num_nodes; ++a) {
+              const Index i = dx[static_cast<std::size_t>(3 * a + c)];
+              if (i < 0) continue;
+              for (int b = 0; b < py.num_nodes; ++b) {
+                const Index j = dy[static_cast<std::size_t>(3 * b + e)];
+                if (j >= 0) t.emplace_back(i, j, px.shape[a] * v * py.shape[b]);
+              }
+            }
+          }
+      }
+  }
+  Eigen::SparseMatrix<double> s(num_condensed_, num_condensed_);
+  s.setFromTriplets(t.begin(), t.end());
+  condensed_ = std::make_shared<Eigen::SimplicialLLT<Eigen::SparseMatrix<double>>>();
+  condensed_->compute(s);
+  if (condensed_->info() != Eigen::Success)
+    throw_runtime("coupling: the condensed interface operator (", num_condensed_, " FE dofs, ",
+                  p_count,
+                  " points) is not positive definite; check the interface "
+                  "masses");
+}
+
+void LagrangeCoupling::apply_de_inverse(Eigen::VectorXd& x) const {
+  Eigen::VectorXd local;
+  for (std::size_t g = 0; g + 1 < group_begin_.size(); ++g) {
+    const Index first = group_begin_[g], m = group_begin_[g + 1] - first;
+    const Eigen::Map<const Eigen::MatrixXd> inv(de_inverse_.data() + group_inverse_[g], 3 * m,
+                                                3 * m);
+    if (m == 1) {
+      const Index k = group_points_[static_cast<std::size_t>(first)];
+      const Vec3 v = inv.topLeftCorner<3, 3>() * x.segment<3>(3 * k);
+      x.segment<3>(3 * k) = v;
+      continue;
+    }
+    local.resize(3 * m);
+    for (Index q = 0; q < m; ++q)
+      local.segment<3>(3 * q) =
+          x.segment<3>(3 * group_points_[static_cast<std::size_t>(first + q)]);
+    local = (inv * local).eval();
+    for (Index q = 0; q < m; ++q)
+      x.segment<3>(3 * group_points_[static_cast<std::size_t>(first + q)]) =
+          local.segment<3>(3 * q);
+  }
+}
+
+Eigen::VectorXd LagrangeCoupling::solve(const Eigen::VectorXd& w) const {
+  const auto& points = interface_.points;
+  Eigen::VectorXd y = w;
+  apply_de_inverse(y); // y = D⁻¹ w
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(num_condensed_);
+  for (std::size_t k = 0; k < points.size(); ++k)
+    for (int a = 0; a < points[k].num_nodes; ++a)
+      for (int c = 0; c < 3; ++c)
+        if (const Index i = dof_[k][static_cast<std::size_t>(3 * a + c)]; i >= 0)
+          z[i] += points[k].shape[a] * y[3 * static_cast<Index>(k) + c];
+  const Eigen::VectorXd s = num_condensed_ > 0 ? Eigen::VectorXd(condensed_->solve(z)) : z;
+  Eigen::VectorXd bs = Eigen::VectorXd::Zero(w.size());
+  for (std::size_t k = 0; k < points.size(); ++k)
+    for (int a = 0; a < points[k].num_nodes; ++a)
+      for (int c = 0; c < 3; ++c)
+        if (const Index i = dof_[k][static_cast<std::size_t>(3 * a + c)]; i >= 0)
+          bs[3 * static_cast<Index>(k) + c] += points[k].shape[a] * s[i];
+  apply_de_inverse(bs);
+  return y - bs;
 }
 
 namespace {
@@ -156,7 +288,7 @@ void LagrangeCoupling::apply(const FemModel& fe, FemState& fs, DemModel& de, dou
     for (int c = 0; c < 3; ++c)
       w[3 * k + c] = inert_[static_cast<std::size_t>(3 * k + c)] ? 0.0 : -cv[c] / h - cmf[c];
   }
-  const Eigen::VectorXd lambda = factor_->solve(w); // eq. 20
+  const Eigen::VectorXd lambda = solve(w); // eq. 20
   for (Index k = 0; k < p_count; ++k) {
     const CouplingPoint& cp = interface_.points[static_cast<std::size_t>(k)];
     const Vec3 l = lambda.segment<3>(3 * k);
@@ -168,6 +300,34 @@ void LagrangeCoupling::apply(const FemModel& fe, FemState& fs, DemModel& de, dou
     de.add_coupling_force(cp.particle, -l, -arm.cross(l));
   }
   for (const Index i : touched_nodes_) fs.f_ext.row(i) += fe_force_.row(i);
+}
+
+Eigen::SparseMatrix<double> LagrangeCoupling::operator_matrix(const FemModel& fe,
+                                                              const FemState& fs,
+                                                              const DemModel& de) const {
+  const Index n = fe.num_nodes(), np = de.num_particles();
+  const Eigen::SparseMatrix<double> c = constraint_matrix(n, np);
+  const ParticleState& ps = de.particles();
+  Eigen::VectorXd inv_mass = Eigen::VectorXd::Zero(3 * (n + 2 * np));
+  for (Index i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k)
+      if (fs.node_active[static_cast<std::size_t>(i)] && fs.mass[i] > 0.0)
+        inv_mass[3 * i + k] = fe_inv_mass(fe, fs, i, k);
+  for (Index p = 0; p < np; ++p)
+    for (int k = 0; k < 3; ++k) {
+      if (!de.translation_prescribed(p, k)) inv_mass[3 * n + 3 * p + k] = 1.0 / ps.mass[p];
+      if (lever_arm_ && !de.rotation_prescribed(p))
+        inv_mass[3 * n + 3 * np + 3 * p + k] = 1.0 / ps.inertia[p];
+    }
+  Eigen::SparseMatrix<double> l = c * inv_mass.asDiagonal() * c.transpose();
+  for (Index r = 0; r < l.rows(); ++r)
+    if (inert_[static_cast<std::size_t>(r)]) {
+      l.row(r) *= 0.0;
+      l.col(r) *= 0.0;
+      l.coeffRef(r, r) = 1.0;
+    }
+  l.prune(0.0);
+  return l;
 }
 
 Eigen::SparseMatrix<double> LagrangeCoupling::constraint_matrix(Index fe_nodes,

@@ -26,9 +26,18 @@
 // the coupling force on it becomes part of that condition's reaction. A row whose DE
 // translation follows a condition, or that nothing can meet, is left to the conditions
 // and gets Λ = 0 (counted in num_inert_rows()).
-// L (3P × 3P, SPD) is factorised once by sparse Cholesky; it depends only on the
-// topology and the masses: build one coupling per interface (after each remeshing event)
-// and call apply() every step.
+// L (3P × 3P, SPD) is never factorised. With the DEs' lumped masses and inertias it splits
+// into L = D + B W Bᵀ: D = C_DE M_DE⁻¹ C_DEᵀ is block diagonal (one 3×3 block per coupled
+// DE), and B W Bᵀ = C_FE M_FE⁻¹ C_FEᵀ has the rank of the FE interface dofs, far fewer than
+// the rows (each FE face carries tens of DEs). The Sherman–Morrison–Woodbury identity
+//   L⁻¹ = D⁻¹ − D⁻¹ B S⁻¹ Bᵀ D⁻¹,   S = M_FE + Bᵀ D⁻¹ B,
+// leaves the sparse Cholesky to S, one row per free FE interface dof, whose pattern is
+// that of the interface faces (S is the FE interface mass with the DEs' masses condensed
+// onto it). Building the coupling costs O(points) and a factorisation of S; L itself, whose
+// rows couple every DE on the faces around a node and whose factor fills in, is assembled
+// only on request (operator_matrix()). docs/remeshing.md, "Event cost by stage", has the
+// measurements. Build one coupling per interface (after each remeshing event) and call
+// apply() every step.
 #include "solver/coupling/coupling_interface.hpp"
 #include "solver/dem/dem_model.hpp"
 #include "solver/fem/fem_model.hpp"
@@ -57,8 +66,14 @@ public:
   // C over [FE dofs 3i+c (3 n_nodes) | DE translations 3 n_nodes + 3p+c | DE rotations
   // 3 n_nodes + 3 N + 3p+c], row 3k+c for point k.
   Eigen::SparseMatrix<double> constraint_matrix(Index fe_nodes, Index de_particles) const;
-  // L = C M⁻¹ Cᵀ (3P × 3P), as factorised.
-  const Eigen::SparseMatrix<double>& operator_matrix() const { return l_; }
+  // L = C M⁻¹ Cᵀ (3P × 3P) as apply() inverts it, inert rows as unit pivots; assembled on
+  // each call (for checks: apply() never forms it).
+  Eigen::SparseMatrix<double> operator_matrix(const FemModel& fe, const FemState& fs,
+                                              const DemModel& de) const;
+  // Λ = L⁻¹ w for a right-hand side of 3P rows (row 3k+c; inert rows must be 0).
+  Eigen::VectorXd solve(const Eigen::VectorXd& w) const;
+  // Free FE interface dofs, the order of the condensed system S.
+  Index num_condensed_dofs() const { return num_condensed_; }
 
   // Computes Λ from the velocities in the states (FE: fs.v_half if `half_step`, else
   // fs.v; DE: its velocity) and the current forces, adds Cᵀ Λ to fs.f_ext and to the DEs
@@ -82,11 +97,24 @@ public:
 
 private:
   double fe_inv_mass(const FemModel& fe, const FemState& fs, Index node, int c) const;
+  void invert_de_blocks(const DemModel& de);
+  void factorise_condensed(const FemModel& fe, const FemState& fs);
+  // D⁻¹ x on the rows of every group, in place.
+  void apply_de_inverse(Eigen::VectorXd& x) const;
   CouplingInterface interface_;
   bool lever_arm_ = true;
   std::vector<Vec3> arm_; // d_k (zero without the lever arm)
-  Eigen::SparseMatrix<double> l_;
-  std::shared_ptr<Eigen::SimplicialLLT<Eigen::SparseMatrix<double>>> factor_;
+  // The points of one DE form one block of D (a DE has one point per interface, but the
+  // algebra does not need it): groups of points, ascending by DE, and per group the offset
+  // of its (3m)² dense D⁻¹ in de_inverse_.
+  std::vector<Index> group_begin_;  // into group_points_, one past the end last
+  std::vector<Index> group_points_; // point indices
+  std::vector<std::size_t> group_inverse_;
+  std::vector<double> de_inverse_; // column-major blocks
+  // Per point and node a, the condensed dof of component c (−1: constrained or inert).
+  std::vector<std::array<Index, 24>> dof_;
+  Index num_condensed_ = 0;
+  std::shared_ptr<Eigen::SimplicialLLT<Eigen::SparseMatrix<double>>> condensed_;
   std::vector<std::uint8_t> inert_; // per row 3k+c
   Index inert_rows_ = 0;
   MatX3d lambda_;

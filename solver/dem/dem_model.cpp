@@ -845,12 +845,53 @@ void DemModel::end_step() {
 
 // ---------------------------------------------------------------- diagnostics
 
-double DemModel::critical_time_step() const {
+double DemModel::critical_time_step(Index first_new) const {
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   const Index n = num_particles();
-  std::vector<Mat6> diagonal(n, Mat6::Zero());
-  std::vector<double> off(n, 0.0);
-  // Adds one pair's 12×12 stiffness, scaled by the masses, to the block Gershgorin sums.
+  if (first_new < 0 || first_new > n)
+    throw_input("critical_time_step: first new DE ", first_new, " (allowed 0 to ", n, ")");
+  // The rows examined: the new DEs and every DE that shares a beam or an unbonded contact
+  // candidate with one of them (their rows gained pairs). The other rows keep the pairs
+  // they were examined with, up to the unbonded contacts the motion made or undid since,
+  // which the step between events does not follow either; their contact springs are an
+  // estimate (see the top of this file) and time.safety covers the difference (on the
+  // Kalthoff case the step of the whole network differs by 0.06 %, docs/remeshing.md).
+  std::vector<Index> slot(static_cast<std::size_t>(n), -1);
+  Index rows = 0;
+  const auto flag = [&](Index p) {
+    if (slot[static_cast<std::size_t>(p)] < 0) slot[static_cast<std::size_t>(p)] = rows++;
+  };
+  for (Index p = first_new; p < n; ++p) flag(p);
+  if (first_new > 0)
+    for (Index b = 0; b < num_beams(); ++b) {
+      const Index i = beams_.pairs(b, 0), j = beams_.pairs(b, 1);
+      if (i >= first_new || j >= first_new) {
+        flag(i);
+        flag(j);
+      }
+    }
+  // The contact law's own candidate list when it is valid for the current positions (a
+  // model that has stepped or been prepared): the pairs within reach until its next rebuild.
+  ContactCandidates fresh;
+  const bool current =
+      params_.contact && max_displacement_since_build(state_.position, candidates_) <= 0.5 * skin_;
+  const ContactCandidates& near = current ? candidates_ : fresh;
+  if (params_.contact) {
+    if (!current)
+      find_contact_candidates(state_.position, state_.radius, skin_, beams_.pairs,
+                              beams_.incidence_offset, beams_.incidence, fresh);
+    if (first_new > 0)
+      for (Index q = 0; q < near.size(); ++q)
+        if (near.beam[q] < 0 && (near.first[q] >= first_new || near.second[q] >= first_new)) {
+          flag(near.first[q]);
+          flag(near.second[q]);
+        }
+  }
+  const auto examined = [&](Index p) { return slot[static_cast<std::size_t>(p)] >= 0; };
+  std::vector<Mat6> diagonal(static_cast<std::size_t>(rows), Mat6::Zero());
+  std::vector<double> off(static_cast<std::size_t>(rows), 0.0);
+  // Adds one pair's 12×12 stiffness, scaled by the masses, to the block Gershgorin sums of
+  // its examined ends.
   auto add_pair = [&](Index i, Index j, const Matrix12d& k) {
     Eigen::Matrix<double, 12, 1> s;
     s << Vec3::Constant(1.0 / std::sqrt(state_.mass[i])),
@@ -858,16 +899,18 @@ double DemModel::critical_time_step() const {
         Vec3::Constant(1.0 / std::sqrt(state_.mass[j])),
         Vec3::Constant(1.0 / std::sqrt(state_.inertia[j]));
     const Matrix12d scaled = s.asDiagonal() * k * s.asDiagonal();
-    diagonal[i] += scaled.block<6, 6>(0, 0);
-    diagonal[j] += scaled.block<6, 6>(6, 6);
+    const std::size_t si = static_cast<std::size_t>(slot[static_cast<std::size_t>(i)]);
+    const std::size_t sj = static_cast<std::size_t>(slot[static_cast<std::size_t>(j)]);
+    if (examined(i)) diagonal[si] += scaled.block<6, 6>(0, 0);
+    if (examined(j)) diagonal[sj] += scaled.block<6, 6>(6, 6);
     const Mat6 coupling = scaled.block<6, 6>(0, 6);
     const double norm =
         std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Mat6>(coupling.transpose() * coupling,
                                                                     Eigen::EigenvaluesOnly)
                                     .eigenvalues()
                                     .maxCoeff()));
-    off[i] += norm;
-    off[j] += norm;
+    if (examined(i)) off[si] += norm;
+    if (examined(j)) off[sj] += norm;
   };
   // A contact spring along d. Hertz: its tangent at an overlap of 1 % of the effective
   // radius. The dashpot lowers the stable step of an oscillator by √(1+ζ²) − ζ, which is
@@ -889,6 +932,7 @@ double DemModel::critical_time_step() const {
   // breaks, the crack faces will touch.
   for (Index b = 0; b < num_beams(); ++b) {
     const Index i = beams_.pairs(b, 0), j = beams_.pairs(b, 1);
+    if (!examined(i) && !examined(j)) continue;
     const Vec3 d = (state_.reference.row(j) - state_.reference.row(i)).transpose();
     Matrix12d k =
         beams_.broken[b] ? Matrix12d::Zero() : beam_reference_tangent(beams_.stiffness[b], d);
@@ -896,25 +940,22 @@ double DemModel::critical_time_step() const {
     if (!k.isZero(0.0)) add_pair(i, j, k);
   }
   // Unbonded pairs within the contact range now.
-  if (params_.contact) {
-    ContactCandidates near;
-    find_contact_candidates(state_.position, state_.radius, skin_, beams_.pairs,
-                            beams_.incidence_offset, beams_.incidence, near);
-    for (Index q = 0; q < near.size(); ++q) {
-      if (near.beam[q] >= 0) continue;
-      const Index i = near.first[q], j = near.second[q];
-      Matrix12d k = Matrix12d::Zero();
-      add_contact(i, j, (state_.position.row(j) - state_.position.row(i)).transpose(), k);
-      add_pair(i, j, k);
-    }
+  for (Index q = 0; q < near.size(); ++q) {
+    if (near.beam[q] >= 0) continue;
+    const Index i = near.first[q], j = near.second[q];
+    if (!examined(i) && !examined(j)) continue;
+    Matrix12d k = Matrix12d::Zero();
+    add_contact(i, j, (state_.position.row(j) - state_.position.row(i)).transpose(), k);
+    add_pair(i, j, k);
   }
   double lambda = 0.0;
-  for (Index p = 0; p < n; ++p) {
-    if (off[p] == 0.0 && diagonal[p].isZero(0.0)) continue;
-    const double top = Eigen::SelfAdjointEigenSolver<Mat6>(diagonal[p], Eigen::EigenvaluesOnly)
+  for (Index r = 0; r < rows; ++r) {
+    const std::size_t sr = static_cast<std::size_t>(r);
+    if (off[sr] == 0.0 && diagonal[sr].isZero(0.0)) continue;
+    const double top = Eigen::SelfAdjointEigenSolver<Mat6>(diagonal[sr], Eigen::EigenvaluesOnly)
                            .eigenvalues()
                            .maxCoeff();
-    lambda = std::max(lambda, top + off[p]);
+    lambda = std::max(lambda, top + off[sr]);
   }
   return lambda > 0.0 ? 2.0 / std::sqrt(lambda) : std::numeric_limits<double>::infinity();
 }

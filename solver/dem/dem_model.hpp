@@ -160,7 +160,11 @@ public:
   void break_beam(Index b);
 
   // ---- time integration ----
-  double critical_time_step() const;
+  // The stable step of the rows of the DEs from `first_new` on and of every DE that shares
+  // a beam or an unbonded contact candidate with one of them (all rows for 0): after new
+  // DEs join a network whose step is known, the other rows hold the pairs they held, so the
+  // smaller of the two steps is the step of the whole (solver/model/coupled_model.hpp).
+  double critical_time_step(Index first_new = 0) const;
   void step(double dt); // begin_step(dt) then end_step()
   // A coupled step (solver/coupling) goes begin_step(dt): kick, drift and forces at
   // t^{n+1}, leaving v^{n+½} in particles().velocity; then add_coupling_force() for the

@@ -40,7 +40,12 @@ double CoupledModel::dt_fe() const {
 }
 
 double CoupledModel::dt_de() const {
-  return de_ ? de_->critical_time_step() : std::numeric_limits<double>::infinity();
+  if (!de_) return std::numeric_limits<double>::infinity();
+  if (dt_de_from_ >= 0) {
+    dt_de_ = std::min(dt_de_, de_->critical_time_step(dt_de_from_));
+    dt_de_from_ = -1;
+  }
+  return dt_de_;
 }
 
 void CoupledModel::start(double dt) {
@@ -113,10 +118,16 @@ EnergyBudget CoupledModel::budget() const {
 }
 
 double CoupledModel::replace(std::span<const Index> removed, std::vector<Index> element_region,
-                             const DeSet& des, bool initial) {
+                             const DeSet& des, Index first_new, bool initial) {
   if (element_region.size() != element_region_.size())
     throw_input("model update: a region map of ", element_region.size(), " elements for ",
                 element_region_.size());
+  if (first_new < 0 || first_new > des.size())
+    throw_input("model update: first new DE ", first_new, " of ", des.size(), " (allowed 0 to ",
+                des.size(), ")");
+  // DEs added by an earlier update whose step was not asked for yet are examined in the
+  // model that holds them.
+  (void)dt_de();
   // The state at tⁿ is (uⁿ, vⁿ): removing elements changes the forces from now on, not the
   // velocities the nodes have. deactivate_elements puts vⁿ = v^{n−½} + ½Δt aⁿ with the
   // accelerations of the trimmed mesh alone (right for an FE part on its own), which on
@@ -131,6 +142,7 @@ double CoupledModel::replace(std::span<const Index> removed, std::vector<Index> 
   const double before = coupling_seconds_;
   install_de(des);
   install_coupling(des, /*strict_interface=*/initial);
+  dt_de_from_ = first_new < des.size() ? first_new : -1;
   if (!initial) ++replacements_;
   return coupling_seconds_ - before;
 }
@@ -225,6 +237,7 @@ void CoupledModel::save_state(StateArchive& a) const {
   a.put(p + "retired", std::span<const double>(retired));
   a.put_index(p + "replacements", replacements_);
   a.put_scalar(p + "coupling_seconds", coupling_seconds_);
+  a.put_scalar(p + "dt_de", dt_de());
   a.put_index(p + "has_de", de_ ? 1 : 0);
   if (!de_) return;
   de_set().save_topology(a, p + "de/");
@@ -267,6 +280,8 @@ void CoupledModel::restore_state(const StateArchive& a) {
   retired_residual_ = retired[3];
   replacements_ = a.index(p + "replacements");
   coupling_seconds_ = a.scalar(p + "coupling_seconds");
+  dt_de_ = a.scalar(p + "dt_de");
+  dt_de_from_ = -1;
 }
 
 } // namespace fdem

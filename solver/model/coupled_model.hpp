@@ -10,10 +10,10 @@
 // builds the new DeSet, then calls replace() — the one place where the topology changes:
 // the replaced elements are deactivated keeping the nodes' vⁿ, the DE model is rebuilt
 // from the new set (the old model's energy books are retired into the ledger), its
-// boundary conditions are selected anew, the interface is found and L = C M⁻¹ Cᵀ
-// factorised. After replace() only the state may be edited (set_de_state, rebond_beams:
-// the compatibility correction of sec. 5.3), then start() solves the coupling forces for
-// the current state. Nothing else changes elements, DEs or beams.
+// boundary conditions are selected anew, the interface is found and the coupling
+// operator factorised (lagrange_coupling.hpp). After replace() only the state may be edited
+// (set_de_state, rebond_beams: the compatibility correction of sec. 5.3), then start() solves the
+// coupling forces for the current state. Nothing else changes elements, DEs or beams.
 #include "shared/mesh/boundary_shell.hpp"
 #include "solver/coupling/coupled_step.hpp"
 #include "solver/dem/dem_model.hpp"
@@ -21,6 +21,7 @@
 #include "solver/model/de_set.hpp"
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -75,7 +76,11 @@ public:
   double time() const { return time_; }
 
   double dt_fe() const; // ∞ without an FE part
-  double dt_de() const; // ∞ without DEs
+  // ∞ without DEs. Examined in full for the first DEs, then after each replace() only
+  // around the DEs it added (DemModel::critical_time_step(first_new)), the smaller of that
+  // and the step before: a step of the whole network per event cost as much as the
+  // coupled steps between events.
+  double dt_de() const;
 
   // Coupling forces at the current time (before the first step, after a topology change).
   void start(double dt);
@@ -91,11 +96,11 @@ public:
 
   // The one topology change (see the top of this file). `removed`: FE elements replaced
   // now; `element_region`: the region map after the event; `des`: every DE of the model
-  // after it. Returns the seconds spent finding the
-  // interface and factorising L. `initial`: the DE region a case declares at the start
-  // (every DE flagged for coupling must find a face; not counted as an event).
+  // after it, those from `first_new` on new (des.size(): none). Returns the seconds spent
+  // rebuilding the DE model and the coupling. `initial`: the DE region a case declares at
+  // the start (every DE flagged for coupling must find a face; not counted as an event).
   double replace(std::span<const Index> removed, std::vector<Index> element_region,
-                 const DeSet& des, bool initial);
+                 const DeSet& des, Index first_new, bool initial);
   Index num_replacements() const { return replacements_; } // events, the initial region aside
   // State edits between replace() and start(): DE configuration and velocities, and new
   // rest states for beams (each rebonded; the rest list takes them).
@@ -142,6 +147,9 @@ private:
          retired_residual_ = 0.0;
   Index replacements_ = 0;
   double coupling_seconds_ = 0.0;
+  // The DE stable step, and the first DE added since it was last examined (−1: none).
+  mutable double dt_de_ = std::numeric_limits<double>::infinity();
+  mutable Index dt_de_from_ = -1;
 };
 
 } // namespace fdem

@@ -3,6 +3,7 @@
 #include "shared/dem/beam_assembly.hpp"
 #include "shared/util/error.hpp"
 
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 
@@ -245,6 +246,39 @@ void set_prescribed(const CompatibilityInput& in, const DofSplit& s, MatX3d& dis
   }
 }
 
+// K_rr q = f for both right-hand sides. Conjugate gradients with the diagonal as
+// preconditioner first: scaled by its diagonal the tangent of a correction is well
+// conditioned (a condition number of ~10² on the Kalthoff events), and its cost grows with
+// the part, where a Cholesky factor of a 3D network fills in as the square of it. A system
+// the iteration does not bring to the tolerance (a near-mechanism held only by the shift)
+// is factorised instead. Empty when solved, else why not.
+std::string solve_relaxation(const Eigen::SparseMatrix<double>& krr, const Eigen::VectorXd& rhs_u,
+                             const Eigen::VectorXd& rhs_v, Eigen::VectorXd& dur,
+                             Eigen::VectorXd& dvr) {
+  constexpr double kTolerance = 1e-9; // |K q − f| / |f|
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
+  cg.setTolerance(kTolerance);
+  cg.setMaxIterations(std::max<Index>(500, krr.rows() / 10));
+  cg.compute(krr);
+  bool converged = cg.info() == Eigen::Success;
+  if (converged) {
+    dur = cg.solve(rhs_u);
+    converged = cg.info() == Eigen::Success;
+  }
+  if (converged) {
+    dvr = cg.solve(rhs_v);
+    converged = cg.info() == Eigen::Success;
+  }
+  if (converged && dur.allFinite() && dvr.allFinite()) return {};
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(krr);
+  if (ldlt.info() != Eigen::Success) return "the factorisation of K_rr failed";
+  dur = ldlt.solve(rhs_u);
+  dvr = ldlt.solve(rhs_v);
+  if (ldlt.info() != Eigen::Success || !dur.allFinite() || !dvr.allFinite())
+    return "the solve gave non-finite values";
+  return {};
+}
+
 } // namespace
 
 CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& displacement,
@@ -266,16 +300,9 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
       (in.reference->colwise().maxCoeff() - in.reference->colwise().minCoeff()).norm();
   const double scale = expected_change(in, s, rhs_u, diag, extent);
   if (s.nr > 0) {
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(krr);
-    if (ldlt.info() != Eigen::Success) {
-      out.failure = "the factorisation of K_rr failed";
-      return out;
-    }
-    const Eigen::VectorXd dur = ldlt.solve(rhs_u), dvr = ldlt.solve(rhs_v);
-    if (ldlt.info() != Eigen::Success || !dur.allFinite() || !dvr.allFinite()) {
-      out.failure = "the solve gave non-finite values";
-      return out;
-    }
+    Eigen::VectorXd dur, dvr;
+    out.failure = solve_relaxation(krr, rhs_u, rhs_v, dur, dvr);
+    if (!out.failure.empty()) return out;
     double max_t = 0.0;
     out.failure = runaway(in, s, dur, scale, extent, max_t);
     if (!out.failure.empty()) return out;

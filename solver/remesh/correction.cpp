@@ -187,13 +187,16 @@ bool correct_new_des(CoupledModel& model, const DeSet& a, Index first_new,
   CompatibilityInput in;
   in.reference = &a.reference;
   in.orientation0 = &identity;
-  BeamSet beams = de.beams();
-  in.movable = movable_des(n, first_new, junction_beams, beams, rows, old_rows,
+  in.movable = movable_des(n, first_new, junction_beams, de.beams(), rows, old_rows,
                            std::span<const double>(a.radius.data(), at(n)), settings);
   // Without the relaxation the junction beams keep their bonding state and take no part
   // (flagged broken in a copy).
-  if (!settings.relax)
-    for (const Index b : junction_beams) beams.broken[at(b)] = 1;
+  BeamSet unrelaxed;
+  if (!settings.relax) {
+    unrelaxed = de.beams();
+    for (const Index b : junction_beams) unrelaxed.broken[at(b)] = 1;
+  }
+  const BeamSet& beams = settings.relax ? de.beams() : unrelaxed;
   in.beams = &beams;
   in.held = held_dofs(de, in.movable);
   drop_unanchored(in.movable, in.held, beams, rows);

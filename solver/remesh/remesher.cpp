@@ -146,7 +146,8 @@ EventRecord Remesher::substitute(CoupledModel& m, const std::vector<Index>& new_
   for (const CouplingPoint& cp : m.coupling().interface().points)
     if (const Index p = old_to_new[static_cast<std::size_t>(cp.particle)]; p >= 0)
       old_rows.emplace_back(p, cp.point);
-  rec.seconds_factorisation = m.replace(plan.new_elements, std::move(element_region), all, initial);
+  rec.seconds_factorisation =
+      m.replace(plan.new_elements, std::move(element_region), all, first_new, initial);
 
   // Correction.
   bool junction_relaxed = false;

@@ -171,6 +171,7 @@ private:
   StateArchive last_good_;
   CheckpointHeader last_good_header_;
   double snapshot_seconds_ = 0.0, checkpoint_seconds_ = 0.0, loop_seconds_ = 0.0;
+  double event_seconds_ = 0.0; // the remeshing path: criterion checks, events, new step
 };
 
 void TimeLoop::open(std::optional<Checkpoint>& ck) {
@@ -322,7 +323,10 @@ void TimeLoop::run() {
     outputs(last);
     // Events after the outputs: a row or frame then shows a consistent state (the FE's
     // energies are those of its last step until the next one).
-    events();
+    {
+      ScopedTimer t(event_seconds_);
+      events();
+    }
     if (ls_.steps - last_good_header_.step >= snapshot_every &&
         snapshot_seconds_ <= snapshot_budget * loop.seconds()) {
       ScopedTimer t(snapshot_seconds_);
@@ -377,6 +381,7 @@ RunSummary TimeLoop::finish(Index n_fe_initial, int threads, const ScopedTimer& 
                                              {"packing", sim_.pack_seconds()},
                                              {"coupling_setup", sim_.coupling_seconds()},
                                              {"time_loop", loop_seconds_},
+                                             {"events", event_seconds_},
                                              {"last_good_snapshots", snapshot_seconds_},
                                              {"checkpoints", checkpoint_seconds_}});
   writer_->finish(sm);

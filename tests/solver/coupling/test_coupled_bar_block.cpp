@@ -16,6 +16,8 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <filesystem>
 
 using namespace fdem;
@@ -101,7 +103,7 @@ TEST(LagrangeCoupling, ConstraintHasFullRowRankAndLIsSpd) {
       Eigen::MatrixXd(bar.coupling.constraint_matrix(bar.fe.num_nodes(), bar.de->num_particles()));
   Eigen::FullPivHouseholderQR<Eigen::MatrixXd> qr(c);
   EXPECT_EQ(qr.rank(), c.rows());
-  const Eigen::MatrixXd l = Eigen::MatrixXd(bar.coupling.operator_matrix());
+  const Eigen::MatrixXd l = Eigen::MatrixXd(bar.coupling.operator_matrix(bar.fe, bar.fs, *bar.de));
   EXPECT_LT((l - l.transpose()).cwiseAbs().maxCoeff(), 1e-12 * l.cwiseAbs().maxCoeff());
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(l);
   EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0);
@@ -118,6 +120,17 @@ TEST(LagrangeCoupling, ConstraintHasFullRowRankAndLIsSpd) {
     }
   const Eigen::MatrixXd l_full = c * inv_m.asDiagonal() * c.transpose();
   EXPECT_LT((l - l_full).cwiseAbs().maxCoeff(), 1e-9 * l.cwiseAbs().maxCoeff());
+  // The condensed solve (lagrange_coupling.hpp) inverts this L: Λ = L⁻¹ w against a dense
+  // Cholesky of the product formed here.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd w(l_full.rows());
+  for (Index r = 0; r < w.size(); ++r) w[r] = normal(rng);
+  const Eigen::VectorXd direct = l_full.llt().solve(w);
+  const Eigen::VectorXd condensed = bar.coupling.solve(w);
+  EXPECT_LT((condensed - direct).norm(), 1e-12 * direct.norm());
+  EXPECT_GT(bar.coupling.num_condensed_dofs(), 0);
+  EXPECT_LT(bar.coupling.num_condensed_dofs(), bar.coupling.num_constraints());
 }
 
 TEST(CoupledStep, UniformTranslationPassesUnchanged) {

@@ -1,6 +1,7 @@
 // The beam kernel of shared/dem against physics: objectivity under rigid motions of any
 // size, the textbook 12-dof frame element in the small-displacement limit, its own exact
 // tangent (finite differences), energy consistency and momentum balance.
+#include "shared/dem/beam_assembly.hpp"
 #include "shared/dem/beam_kernel.hpp"
 
 #include "shared/util/error.hpp"
@@ -231,6 +232,41 @@ TEST(BeamKernel, ReferenceTangentIsTheTextbookFrameElement) {
       }
     }
     EXPECT_LT((k - k.transpose()).cwiseAbs().maxCoeff(), 1e-12 * scale);
+  }
+}
+
+// The closed-form frame element is the kernel's derivative at the relaxed state, and the
+// assembly takes the closed form only there: at a loaded state it keeps the geometric terms.
+TEST(BeamKernel, ClosedFormTangentIsTheKernelsAtTheRelaxedStateOnly) {
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Beam b = skew_beam(rng);
+    const Matrix12d ad =
+        beam_tangent(b.k, b.ends, b.bonded.x_i, b.bonded.q_i, b.bonded.x_j, b.bonded.q_j);
+    const Matrix12d closed = frame_element_tangent(b.k, b.bonded.x_j - b.bonded.x_i);
+    for (int rb = 0; rb < 4; ++rb)
+      for (int cb = 0; cb < 4; ++cb) {
+        const auto e = ad.block<3, 3>(3 * rb, 3 * cb);
+        const double s = std::max(e.cwiseAbs().maxCoeff(), 1e-30 * ad.cwiseAbs().maxCoeff());
+        EXPECT_LT((closed.block<3, 3>(3 * rb, 3 * cb) - e).cwiseAbs().maxCoeff(), 1e-12 * s)
+            << rb << "," << cb;
+      }
+    // Assembled on two DEs: relaxed gives the closed form, loaded the kernel's derivative.
+    const MatX2i pairs = (MatX2i(1, 2) << 0, 1).finished();
+    for (const bool loaded : {false, true}) {
+      const Config c = loaded ? deformed(b, rng) : b.bonded;
+      MatX3d x(2, 3);
+      x.row(0) = c.x_i.transpose();
+      x.row(1) = c.x_j.transpose();
+      const Eigen::MatrixXd k =
+          Eigen::MatrixXd(assemble_beam_tangent(x, {c.q_i, c.q_j}, pairs, {b.k}, {b.ends}));
+      const Matrix12d expected = beam_tangent(b.k, b.ends, c.x_i, c.q_i, c.x_j, c.q_j);
+      EXPECT_LT((k - expected).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff());
+      if (loaded) {
+        const Matrix12d linear = frame_element_tangent(b.k, c.x_j - c.x_i);
+        EXPECT_GT((expected - linear).cwiseAbs().maxCoeff(), 1e-4 * expected.cwiseAbs().maxCoeff());
+      }
+    }
   }
 }
 

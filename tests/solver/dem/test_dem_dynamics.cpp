@@ -9,8 +9,10 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -150,6 +152,39 @@ TEST(DemDynamics, CriticalStepIsStableAndTwiceItIsNot) {
           for (int k = 0; k < 2000; ++k) model.step(dt);
         },
         RuntimeError);
+  }
+}
+
+// After DEs join a network (an event), the step examined around them alone, with the step
+// of the network before, gives the step of the whole: the rows of the DEs that gained no
+// pair are the rows they had.
+TEST(DemDynamics, CriticalStepAroundNewDesCompletesTheStepBefore) {
+  for (const double scale : {0.6, 1.0, 1.4}) {
+    auto l = test::cubic(5, 5, 4, 2e-3, 0.1, 0.5, 11);
+    const Index first_new = 5 * 5 * 2; // the upper two layers are new
+    for (Index p = first_new; p < l.radius.size(); ++p) l.radius[p] *= scale;
+    // Beams among the old DEs first, as the event's DE set lists them.
+    std::vector<std::array<Index, 2>> old_beams, new_beams;
+    for (Index b = 0; b < l.pairs.rows(); ++b)
+      (l.pairs(b, 1) < first_new ? old_beams : new_beams).push_back({l.pairs(b, 0), l.pairs(b, 1)});
+    MatX2i all_pairs(l.pairs.rows(), 2), old_pairs(static_cast<Index>(old_beams.size()), 2);
+    for (std::size_t b = 0; b < old_beams.size(); ++b) {
+      all_pairs.row(static_cast<Index>(b)) << old_beams[b][0], old_beams[b][1];
+      old_pairs.row(static_cast<Index>(b)) << old_beams[b][0], old_beams[b][1];
+    }
+    for (std::size_t b = 0; b < new_beams.size(); ++b)
+      all_pairs.row(static_cast<Index>(old_beams.size() + b)) << new_beams[b][0], new_beams[b][1];
+    DemParameters params = test::default_parameters();
+    params.contact = true;
+    const DemModel before(l.position.topRows(first_new), l.radius.head(first_new), old_pairs,
+                          params);
+    const DemModel after(l.position, l.radius, all_pairs, params);
+    const double whole = after.critical_time_step();
+    const double around = after.critical_time_step(first_new);
+    EXPECT_NEAR(std::min(before.critical_time_step(), around), whole, 1e-12 * whole) << scale;
+    EXPECT_GE(around, whole * (1.0 - 1e-12));
+    EXPECT_EQ(after.critical_time_step(after.num_particles()),
+              std::numeric_limits<double>::infinity());
   }
 }
 

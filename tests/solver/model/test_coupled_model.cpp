@@ -90,7 +90,7 @@ TEST(CoupledModel, ReplaceKeepsUniformMotionUniformAndMomentumExact) {
   std::vector<Index> region = m.element_region();
   for (const Index e : lower) region[static_cast<std::size_t>(e)] = 0;
   const DeSet des = part(b, lower, 0);
-  m.replace(lower, region, des, /*initial=*/false);
+  m.replace(lower, region, des, /*first_new=*/0, /*initial=*/false);
   EXPECT_EQ(m.fe_active(), 8);
   EXPECT_EQ(m.num_replacements(), 1);
   ASSERT_NE(m.de(), nullptr);
@@ -119,14 +119,14 @@ TEST(CoupledModel, ASecondReplaceRetiresTheOldBooksAndTheStateRoundTrips) {
   std::vector<Index> region = m.element_region();
   const std::vector<Index> lower = cells_below(m, 0.006);
   for (const Index e : lower) region[static_cast<std::size_t>(e)] = 0;
-  m.replace(lower, region, part(b, lower, 0), false);
+  m.replace(lower, region, part(b, lower, 0), 0, false);
   const double dt = 0.5 * std::min(m.dt_fe(), m.dt_de());
   m.start(dt);
   for (int k = 0; k < 10; ++k) m.step(dt);
   const EnergyBudget before = m.budget();
   // The whole DE set again, unchanged: a rebuilt model with the same state.
   const DeSet same = m.de_set();
-  m.replace({}, m.element_region(), same, false);
+  m.replace({}, m.element_region(), same, same.size(), false);
   m.start(dt); // the new DE model's books start from its state
   const EnergyBudget after = m.budget();
   EXPECT_EQ(m.num_replacements(), 2);
