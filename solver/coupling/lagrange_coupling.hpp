@@ -29,7 +29,8 @@
 // L (3P × 3P, SPD) is never factorised. With the DEs' lumped masses and inertias it splits
 // into L = D + B W Bᵀ: D = C_DE M_DE⁻¹ C_DEᵀ is block diagonal (one 3×3 block per coupled
 // DE), and B W Bᵀ = C_FE M_FE⁻¹ C_FEᵀ has the rank of the FE interface dofs, far fewer than
-// the rows (each FE face carries tens of DEs). The Sherman–Morrison–Woodbury identity
+// the rows where the cost matters (tens of DEs per FE face; with a few DEs per face the two
+// are of a size and both cost little). The Sherman–Morrison–Woodbury identity
 //   L⁻¹ = D⁻¹ − D⁻¹ B S⁻¹ Bᵀ D⁻¹,   S = M_FE + Bᵀ D⁻¹ B,
 // leaves the sparse Cholesky to S, one row per free FE interface dof, whose pattern is
 // that of the interface faces (S is the FE interface mass with the DEs' masses condensed

@@ -132,6 +132,29 @@ TEST(RemeshEvent, BothCoalescenceModesMergeNeighbouringRegions) {
   }
 }
 
+// The coupling an event sequence leaves (two regions, one extended) solves the operator
+// L = C M⁻¹ Cᵀ assembled from scratch from its constraint rows and the masses, through the
+// condensed form it factorises (lagrange_coupling.hpp), to 1e-12.
+TEST(RemeshEvent, AfterEventsTheCouplingSolvesTheOperatorAssembledFromScratch) {
+  Simulation sim(block_case(Coalescence::extend), fs::path(FDEM_DATA_DIR));
+  double dt = sim.stable_step();
+  sim.start(dt);
+  sim.step(dt);
+  for (const auto& [lo, hi] : {std::pair{0.0, 0.02}, std::pair{0.06, 0.08}, std::pair{0.02, 0.04}}) {
+    sim.substitute_now(elements_in(sim, lo, hi), dt);
+    dt = sim.stable_step();
+    sim.start(dt);
+    for (int k = 0; k < 3; ++k) sim.step(dt);
+  }
+  const CoupledModel& m = sim.model();
+  const LagrangeCoupling& c = m.coupling();
+  ASSERT_GT(c.num_points(), 0);
+  const Eigen::MatrixXd l = Eigen::MatrixXd(c.operator_matrix(m.fe(), m.fe_state(), *m.de()));
+  Eigen::VectorXd w = Eigen::VectorXd::LinSpaced(l.rows(), -1.0, 2.0).array().sin();
+  const Eigen::VectorXd direct = l.llt().solve(w);
+  EXPECT_LT((c.solve(w) - direct).norm(), 1e-12 * direct.norm());
+}
+
 // Beams of the DE model whose ends (reference positions) lie on either side of z = z0.
 Index beams_crossing(const DemModel& de, double z0) {
   const MatX3d& x = de.particles().reference;
