@@ -26,6 +26,12 @@ bool relaxed(const BeamStiffness& k, const BeamEnds& ends, const Vec3& x_i, cons
 
 } // namespace
 
+Matrix12d beam_tangent_at(const BeamStiffness& k, const BeamEnds& ends, const Vec3& x_i,
+                          const Quat& q_i, const Vec3& x_j, const Quat& q_j) {
+  return relaxed(k, ends, x_i, q_i, x_j, q_j) ? frame_element_tangent(k, x_j - x_i)
+                                              : beam_tangent(k, ends, x_i, q_i, x_j, q_j);
+}
+
 Eigen::SparseMatrix<double>
 assemble_beam_tangent(const MatX3d& position, const std::vector<Quat>& orientation,
                       const MatX2i& pairs, const std::vector<BeamStiffness>& stiffness,

@@ -14,6 +14,12 @@
 
 namespace fdem {
 
+// One beam's tangent in the given configuration: the closed-form frame element where the
+// beam is at its relaxed state to round-off (the geometric terms vanish there), else the
+// kernel's derivative (beam_tangent).
+Matrix12d beam_tangent_at(const BeamStiffness& k, const BeamEnds& ends, const Vec3& x_i,
+                          const Quat& q_i, const Vec3& x_j, const Quat& q_j);
+
 // Beams with broken[b] != 0 are skipped (broken may be empty: all intact).
 Eigen::SparseMatrix<double> assemble_beam_tangent(const MatX3d& position,
                                                   const std::vector<Quat>& orientation,

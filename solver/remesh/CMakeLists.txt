@@ -6,4 +6,4 @@ fdem_add_library(fdem_remesh
           field_transfer.cpp de_interpolation.cpp transfer.cpp junction.cpp
           compatibility_correction.cpp correction.cpp remesher.cpp
   DEPS fdem_model fdem_cooker fdem_dem fdem_beam fdem_coupling fdem_fem fdem_mesh fdem_util
-       Boost::headers CGAL::CGAL)
+       Boost::headers CGAL::CGAL OpenMP::OpenMP_CXX)

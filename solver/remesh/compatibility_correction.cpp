@@ -3,9 +3,10 @@
 #include "shared/dem/beam_assembly.hpp"
 #include "shared/util/error.hpp"
 
-#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <array>
 
 namespace fdem {
 
@@ -24,18 +25,6 @@ struct DofSplit {
   std::vector<Index> r_index;           // per dof: its unknown, −1 unless solved
   Index nr = 0;
 };
-
-// Only beams with a movable end enter (the rest of the network is neither solved for nor
-// loaded by the change; docs/remeshing.md).
-Eigen::SparseMatrix<double> tangent_of_movable(const CompatibilityInput& in) {
-  std::vector<std::uint8_t> left_out(in.beams->broken);
-  left_out.resize(static_cast<std::size_t>(in.beams->size()), 0);
-  for (Index b = 0; b < in.beams->size(); ++b)
-    if (!in.movable[sz(in.beams->pairs(b, 0))] && !in.movable[sz(in.beams->pairs(b, 1))])
-      left_out[sz(b)] = 1;
-  return assemble_beam_tangent(*in.reference, *in.orientation0, in.beams->pairs,
-                               in.beams->stiffness, in.beams->ends, left_out);
-}
 
 // Dof classes: r (solved), p (prescribed change: the coupled DEs), and fixed (the DEs
 // outside `movable`, unchanged): only r and p enter.
@@ -88,50 +77,111 @@ DofSplit split_dofs(const CompatibilityInput& in, const MatX3d& displacement,
   return s;
 }
 
-// T maps the solved unknowns to dof changes: Δ = T q + ΔU_p. Coupled DEs pinned at their
-// points: the rotation is solved for and the translation follows it, ΔU = ΔU_c + d × Δθ
-// (and ΔV = ΔV_c + d × Δω), so the point stays on its target.
-Eigen::SparseMatrix<double> unknowns_to_dofs(const CompatibilityInput& in, const DofSplit& s) {
-  const Index n = in.reference->rows();
-  std::vector<Eigen::Triplet<double>> tt;
-  for (Index d = 0; d < 6 * n; ++d) {
-    if (s.r_index[sz(d)] >= 0) tt.emplace_back(d, s.r_index[sz(d)], 1.0);
-    const Index p = d / 6;
-    const int a = static_cast<int>(d % 6);
-    if (s.cls[sz(d)] != 1 || a >= 3 || s.arm_of[sz(p)] < 0) continue;
-    const Vec3 arm = in.pin_arm.row(s.arm_of[sz(p)]).transpose();
-    for (int b = 0; b < 3; ++b) {
-      // (d × Δθ)_a = Σ_b ε_{a c b} d_c Δθ_b
-      const Vec3 e = Vec3::Unit(b);
-      const double coef = arm.cross(e)[a];
-      const Index q = s.r_index[sz(6 * p + 3 + b)];
-      if (coef != 0.0 && q >= 0) tt.emplace_back(d, q, coef);
-    }
+// T maps the solved unknowns to dof changes, Δ = T q + ΔU_p, row by row: the unknowns a
+// dof moves with. Coupled DEs pinned at their points: the rotation is solved for and the
+// translation follows it, ΔU = ΔU_c + d × Δθ (and ΔV = ΔV_c + d × Δω), so the point stays on
+// its target.
+struct DofTerms {
+  std::array<std::pair<Index, double>, 3> term;
+  int count = 0;
+};
+
+DofTerms dof_terms(const CompatibilityInput& in, const DofSplit& s, Index d) {
+  DofTerms t;
+  if (s.r_index[sz(d)] >= 0) {
+    t.term[0] = {s.r_index[sz(d)], 1.0};
+    t.count = 1;
+    return t;
   }
-  Eigen::SparseMatrix<double> tmap(6 * n, s.nr);
-  tmap.setFromTriplets(tt.begin(), tt.end());
-  return tmap;
+  const Index p = d / 6;
+  const int a = static_cast<int>(d % 6);
+  if (s.cls[sz(d)] != 1 || a >= 3 || s.arm_of[sz(p)] < 0) return t;
+  const Vec3 arm = in.pin_arm.row(s.arm_of[sz(p)]).transpose();
+  for (int b = 0; b < 3; ++b) {
+    // (d × Δθ)_a = Σ_b ε_{a c b} d_c Δθ_b
+    const double coef = arm.cross(Vec3::Unit(b))[a];
+    const Index q = s.r_index[sz(6 * p + 3 + b)];
+    if (coef != 0.0 && q >= 0) t.term[static_cast<std::size_t>(t.count++)] = {q, coef};
+  }
+  return t;
 }
 
-// The displacement side's forces: −K ΔU_p, and with the relaxation the forces the DEs are
-// under (given, or the linear −K U^t).
-Eigen::VectorXd displacement_forces(const CompatibilityInput& in,
-                                    const Eigen::SparseMatrix<double>& k, const DofSplit& s,
-                                    const MatX3d& displacement, const MatX3d& rotation) {
+// Tᵀ K T and the right-hand sides Tᵀ f, beam by beam over the beams with a movable end (the
+// rest of the network is neither solved for nor loaded by the change; docs/remeshing.md):
+// f = −K ΔU_p (−K ΔV_p for the velocities), with the relaxation also the forces the DEs are
+// under (given, or the linear −K U^t). K is the beam network's tangent at the reference
+// configuration (beam_tangent_at); neither K nor T is formed.
+struct ReducedSystem {
+  Eigen::SparseMatrix<double> kq;
+  Eigen::VectorXd rhs_u, rhs_v;
+};
+
+ReducedSystem reduced_system(const CompatibilityInput& in, const DofSplit& s,
+                             const MatX3d& displacement, const MatX3d& rotation) {
   const Index n = in.reference->rows();
-  Eigen::VectorXd force_u = -(k * s.du_p);
-  if (in.relax && in.residual_force.size() == 6 * n) {
-    force_u += in.residual_force;
-  } else if (in.relax) {
-    Eigen::VectorXd u_t(6 * n);
-    for (Index p = 0; p < n; ++p)
-      for (int a = 0; a < 3; ++a) {
-        u_t[6 * p + a] = displacement(p, a);
-        u_t[6 * p + 3 + a] = rotation(p, a);
+  const BeamSet& beams = *in.beams;
+  const bool given = in.relax && in.residual_force.size() == 6 * n;
+  const bool linear = in.relax && !given;
+  ReducedSystem out;
+  out.rhs_u = Eigen::VectorXd::Zero(s.nr);
+  out.rhs_v = Eigen::VectorXd::Zero(s.nr);
+  std::vector<Eigen::Triplet<double>> t;
+  std::array<DofTerms, 12> terms;
+  for (Index b = 0; b < beams.size(); ++b) {
+    const Index i = beams.pairs(b, 0), j = beams.pairs(b, 1);
+    if ((b < static_cast<Index>(beams.broken.size()) && beams.broken[sz(b)]) ||
+        !(in.movable[sz(i)] || in.movable[sz(j)]))
+      continue;
+    const Matrix12d k = beam_tangent_at(
+        beams.stiffness[sz(b)], beams.ends[sz(b)], in.reference->row(i).transpose(),
+        (*in.orientation0)[sz(i)], in.reference->row(j).transpose(), (*in.orientation0)[sz(j)]);
+    Eigen::Matrix<double, 12, 1> du, dv;
+    for (int a = 0; a < 12; ++a) {
+      const Index d = 6 * (a < 6 ? i : j) + a % 6;
+      terms[sz(a)] = dof_terms(in, s, d);
+      du[a] = s.du_p[d];
+      dv[a] = s.dv_p[d];
+      if (linear) {
+        const Index p = d / 6;
+        du[a] += a % 6 < 3 ? displacement(p, a % 6) : rotation(p, a % 6 - 3);
       }
-    force_u -= k * u_t;
+    }
+    const Eigen::Matrix<double, 12, 1> fu = -(k * du), fv = -(k * dv);
+    for (int a = 0; a < 12; ++a)
+      for (int x = 0; x < terms[sz(a)].count; ++x) {
+        const auto [qa, ca] = terms[sz(a)].term[sz(x)];
+        out.rhs_u[qa] += ca * fu[a];
+        out.rhs_v[qa] += ca * fv[a];
+        for (int c = 0; c < 12; ++c)
+          for (int y = 0; y < terms[sz(c)].count; ++y) {
+            const auto [qc, cc] = terms[sz(c)].term[sz(y)];
+            const double v = ca * k(a, c) * cc;
+            if (v != 0.0) t.emplace_back(qa, qc, v);
+          }
+      }
   }
-  return force_u;
+  if (given)
+    for (Index d = 0; d < 6 * n; ++d) {
+      if (!in.movable[sz(d / 6)]) continue;
+      const DofTerms dt = dof_terms(in, s, d);
+      for (int x = 0; x < dt.count; ++x)
+        out.rhs_u[dt.term[sz(x)].first] += dt.term[sz(x)].second * in.residual_force[d];
+    }
+  out.kq.resize(s.nr, s.nr);
+  out.kq.setFromTriplets(t.begin(), t.end());
+  return out;
+}
+
+// Δ = T q over every dof.
+Eigen::VectorXd unknowns_to_dofs(const CompatibilityInput& in, const DofSplit& s,
+                                 const Eigen::VectorXd& q) {
+  Eigen::VectorXd delta = Eigen::VectorXd::Zero(static_cast<Index>(s.cls.size()));
+  for (Index d = 0; d < delta.size(); ++d) {
+    if (!in.movable[sz(d / 6)]) continue;
+    const DofTerms dt = dof_terms(in, s, d);
+    for (int x = 0; x < dt.count; ++x) delta[d] += dt.term[sz(x)].second * q[dt.term[sz(x)].first];
+  }
+  return delta;
 }
 
 // Tᵀ K T with the shift that pins what nothing prescribed holds (see the header); a dof
@@ -246,30 +296,127 @@ void set_prescribed(const CompatibilityInput& in, const DofSplit& s, MatX3d& dis
   }
 }
 
-// K_rr q = f for both right-hand sides. Conjugate gradients with the diagonal as
-// preconditioner first: scaled by its diagonal the tangent of a correction is well
-// conditioned (a condition number of ~10² on the Kalthoff events), and its cost grows with
-// the part, where a Cholesky factor of a 3D network fills in as the square of it. A system
-// the iteration does not bring to the tolerance (a near-mechanism held only by the shift)
-// is factorised instead. Empty when solved, else why not.
-std::string solve_relaxation(const Eigen::SparseMatrix<double>& krr, const Eigen::VectorXd& rhs_u,
-                             const Eigen::VectorXd& rhs_v, Eigen::VectorXd& dur,
-                             Eigen::VectorXd& dvr) {
+// The inverse of the diagonal blocks of K_rr, one block per DE (its solved unknowns are
+// consecutive): a DE's translations and rotations couple through its beams' u–θ terms,
+// which a diagonal preconditioner does not see.
+class DeBlockPreconditioner {
+public:
+  // Block k holds the unknowns [starts[k], starts[k + 1]). False if a block is not
+  // positive definite.
+  bool factorize(const Eigen::SparseMatrix<double>& m, std::vector<Index> starts) {
+    starts_ = std::move(starts);
+    const std::size_t nb = starts_.empty() ? 0 : starts_.size() - 1;
+    inverse_.assign(nb, Eigen::Matrix<double, 6, 6>::Zero());
+    for (std::size_t k = 0; k < nb; ++k) {
+      const Index first = starts_[k], size = starts_[k + 1] - first;
+      Eigen::Matrix<double, 6, 6> block = Eigen::Matrix<double, 6, 6>::Identity();
+      for (Index c = 0; c < size; ++c)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(m, first + c); it; ++it)
+          if (it.row() >= first && it.row() < first + size) block(it.row() - first, c) = it.value();
+      const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(block);
+      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
+      inverse_[k] = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
+    }
+    return true;
+  }
+  void apply(const Eigen::Ref<const Eigen::VectorXd>& b, Eigen::Ref<Eigen::VectorXd> x) const {
+    for (std::size_t k = 0; k + 1 < starts_.size(); ++k) {
+      const Index first = starts_[k], size = starts_[k + 1] - first;
+      x.segment(first, size) = inverse_[k].topLeftCorner(size, size) * b.segment(first, size);
+    }
+  }
+
+private:
+  std::vector<Index> starts_;
+  std::vector<Eigen::Matrix<double, 6, 6>> inverse_;
+};
+
+// The DE blocks of the solved unknowns, as DeBlockPreconditioner takes them.
+std::vector<Index> de_blocks(const DofSplit& s) {
+  std::vector<Index> starts;
+  Index last_de = -1;
+  for (Index d = 0; d < static_cast<Index>(s.r_index.size()); ++d) {
+    if (s.r_index[sz(d)] < 0 || d / 6 == last_de) continue;
+    last_de = d / 6;
+    starts.push_back(s.r_index[sz(d)]);
+  }
+  starts.push_back(s.nr);
+  return starts;
+}
+
+// Preconditioned conjugate gradients on the two right-hand sides (displacements and
+// velocities) at once: two independent iterations that share each product with K, one
+// pass over the matrix for both. True when both reach |K x − b| ≤ tolerance |b|.
+bool two_column_pcg(const Eigen::SparseMatrix<double>& k, const DeBlockPreconditioner& m,
+                    const Eigen::MatrixX2d& b, Eigen::MatrixX2d& x, double tolerance,
+                    Index max_iterations) {
+  const Index n = k.rows();
+  x = Eigen::MatrixX2d::Zero(n, 2);
+  Eigen::MatrixX2d r = b, z(n, 2), p(n, 2), q(n, 2);
+  std::array<double, 2> rz{}, limit{};
+  std::array<bool, 2> active{};
+  for (int c = 0; c < 2; ++c) {
+    limit[static_cast<std::size_t>(c)] = tolerance * b.col(c).norm();
+    active[static_cast<std::size_t>(c)] = r.col(c).norm() > limit[static_cast<std::size_t>(c)];
+    m.apply(r.col(c), z.col(c));
+    rz[static_cast<std::size_t>(c)] = r.col(c).dot(z.col(c));
+  }
+  p = z;
+  // Row-major so the product splits over threads by rows, each row summed in its own fixed
+  // order: the same bits for any thread count.
+  const Eigen::SparseMatrix<double, Eigen::RowMajor> rows = k;
+  for (Index it = 0; it < max_iterations && (active[0] || active[1]); ++it) {
+#pragma omp parallel for schedule(static) if (n >= 4096)
+    for (Index row = 0; row < n; ++row) {
+      double q0 = 0.0, q1 = 0.0;
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator e(rows, row); e; ++e) {
+        q0 += e.value() * p(e.col(), 0);
+        q1 += e.value() * p(e.col(), 1);
+      }
+      q(row, 0) = q0;
+      q(row, 1) = q1;
+    }
+    for (int c = 0; c < 2; ++c) {
+      const std::size_t cc = static_cast<std::size_t>(c);
+      if (!active[cc]) continue;
+      const double alpha = rz[cc] / p.col(c).dot(q.col(c));
+      x.col(c) += alpha * p.col(c);
+      r.col(c) -= alpha * q.col(c);
+      if (r.col(c).norm() <= limit[cc]) {
+        active[cc] = false;
+        p.col(c).setZero(); // no more work in the shared product
+        continue;
+      }
+      m.apply(r.col(c), z.col(c));
+      const double rz_next = r.col(c).dot(z.col(c));
+      p.col(c) = z.col(c) + (rz_next / rz[cc]) * p.col(c);
+      rz[cc] = rz_next;
+    }
+  }
+  return !active[0] && !active[1];
+}
+
+// K_rr q = f for both right-hand sides. Conjugate gradients with the DEs' diagonal blocks
+// as preconditioner first: so scaled the tangent of a correction is well conditioned
+// (docs/remeshing.md, "Event cost by stage"), and its cost grows with the part, where a
+// Cholesky factor of a 3D network fills in as the square of it. A system the iteration does
+// not bring to the tolerance (a near-mechanism held only by the shift) is factorised
+// instead. Empty when solved, else why not.
+std::string solve_relaxation(const Eigen::SparseMatrix<double>& krr, std::vector<Index> blocks,
+                             const Eigen::VectorXd& rhs_u, const Eigen::VectorXd& rhs_v,
+                             Eigen::VectorXd& dur, Eigen::VectorXd& dvr) {
   constexpr double kTolerance = 1e-9; // |K q − f| / |f|
-  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
-  cg.setTolerance(kTolerance);
-  cg.setMaxIterations(std::max<Index>(500, krr.rows() / 10));
-  cg.compute(krr);
-  bool converged = cg.info() == Eigen::Success;
-  if (converged) {
-    dur = cg.solve(rhs_u);
-    converged = cg.info() == Eigen::Success;
+  DeBlockPreconditioner precondition;
+  Eigen::MatrixX2d rhs(krr.rows(), 2), x;
+  rhs << rhs_u, rhs_v;
+  if (precondition.factorize(krr, std::move(blocks)) &&
+      two_column_pcg(krr, precondition, rhs, x, kTolerance,
+                     std::max<Index>(500, krr.rows() / 10)) &&
+      x.allFinite()) {
+    dur = x.col(0);
+    dvr = x.col(1);
+    return {};
   }
-  if (converged) {
-    dvr = cg.solve(rhs_v);
-    converged = cg.info() == Eigen::Success;
-  }
-  if (converged && dur.allFinite() && dvr.allFinite()) return {};
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(krr);
   if (ldlt.info() != Eigen::Success) return "the factorisation of K_rr failed";
   dur = ldlt.solve(rhs_u);
@@ -287,28 +434,25 @@ CompatibilityResult correct_compatibility(const CompatibilityInput& in, MatX3d& 
   CompatibilityResult out;
   if (in.coupled.empty()) return out;
   FDEM_ASSERT(in.target_displacement.rows() == static_cast<Index>(in.coupled.size()));
-  const Eigen::SparseMatrix<double> k = tangent_of_movable(in);
   const DofSplit s = split_dofs(in, displacement, velocity, out);
-  const Eigen::SparseMatrix<double> tmap = unknowns_to_dofs(in, s);
-  const Eigen::VectorXd force_u = displacement_forces(in, k, s, displacement, rotation),
-                        force_v = -(k * s.dv_p);
-  const Eigen::VectorXd rhs_u = tmap.transpose() * force_u, rhs_v = tmap.transpose() * force_v;
-  const Eigen::SparseMatrix<double> kq = tmap.transpose() * k * tmap;
+  const ReducedSystem sys = reduced_system(in, s, displacement, rotation);
+  const Eigen::VectorXd& rhs_u = sys.rhs_u;
+  const Eigen::VectorXd& rhs_v = sys.rhs_v;
   Eigen::VectorXd diag;
-  const Eigen::SparseMatrix<double> krr = shifted_operator(kq, s, diag);
+  const Eigen::SparseMatrix<double> krr = shifted_operator(sys.kq, s, diag);
   const double extent =
       (in.reference->colwise().maxCoeff() - in.reference->colwise().minCoeff()).norm();
   const double scale = expected_change(in, s, rhs_u, diag, extent);
   if (s.nr > 0) {
     Eigen::VectorXd dur, dvr;
-    out.failure = solve_relaxation(krr, rhs_u, rhs_v, dur, dvr);
+    out.failure = solve_relaxation(krr, de_blocks(s), rhs_u, rhs_v, dur, dvr);
     if (!out.failure.empty()) return out;
     double max_t = 0.0;
     out.failure = runaway(in, s, dur, scale, extent, max_t);
     if (!out.failure.empty()) return out;
     out.max_change = max_t;
-    add_solved_changes(s, tmap * dur, tmap * dvr, displacement, rotation, velocity,
-                       angular_velocity);
+    add_solved_changes(s, unknowns_to_dofs(in, s, dur), unknowns_to_dofs(in, s, dvr), displacement,
+                       rotation, velocity, angular_velocity);
   }
   out.solved = true;
   set_prescribed(in, s, displacement, velocity);

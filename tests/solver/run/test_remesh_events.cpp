@@ -140,7 +140,8 @@ TEST(RemeshEvent, AfterEventsTheCouplingSolvesTheOperatorAssembledFromScratch) {
   double dt = sim.stable_step();
   sim.start(dt);
   sim.step(dt);
-  for (const auto& [lo, hi] : {std::pair{0.0, 0.02}, std::pair{0.06, 0.08}, std::pair{0.02, 0.04}}) {
+  for (const auto& [lo, hi] :
+       {std::pair{0.0, 0.02}, std::pair{0.06, 0.08}, std::pair{0.02, 0.04}}) {
     sim.substitute_now(elements_in(sim, lo, hi), dt);
     dt = sim.stable_step();
     sim.start(dt);
