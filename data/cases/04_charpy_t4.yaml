@@ -9,13 +9,13 @@
 # Expected: the first elements are substituted at the notch tip (6 us), then at the
 # anvils (15 us); beams break at the notch tip from ~18 us and the crack runs up the
 # ligament towards the striker (500 broken beams at 35 us, near y = 9-10 mm by 60-70 us),
-# under which the bar is substituted too: 118 events, the last at 55 us, 10,729 DEs.
-# A benchmark of the cost of the events on an unstructured T4 mesh: `solver run
-# data/cases/04_charpy_t4.yaml -o out --threads 1` took 91 s (8,451 steps; the other core
-# busy), of which the events' sums of /events/seconds_*: 24.3 s factorising, 3.7 s
-# correcting, 0.01 s packing, 0.01 s transferring; the template 5.2 s (91,995 DEs).
-# At 10 m/s (--set boundary_conditions.0.value=-10) and 60 us: 246 events, 23,345 DEs,
-# 297 s, 143 s of them factorising.
+# under which the bar is substituted too: 132 events, the first at 6 us, the last at 64 us,
+# 11,417 DEs, 1,370 broken beams, largest energy jump 1.5 %.
+# A benchmark of the cost of the events on an unstructured T4 mesh
+# (bench/remesh/event_cost.sh, docs/remeshing.md "Event cost by stage"): `solver run
+# data/cases/04_charpy_t4.yaml -o out --threads 1` takes 31 s (8,466 steps), of which the
+# events 4.5 s; the template 4.8 s (91,995 DEs). Before the event-cost work: 83 s, of which
+# the events' stages 25 s (24 s of them factorising the coupling operator).
 # DE radius 0.2 mm: a 1.5 mm tetrahedron (0.56 mm^3 median) holds ~9 DEs of the template,
 # the smallest over one. At 0.3 mm on a first version of the mesh (0.75 mm at the notch
 # tip, ~3 DEs an element) two small tetrahedra held none and could not be

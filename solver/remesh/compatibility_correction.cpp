@@ -418,8 +418,8 @@ std::string solve_relaxation(const Eigen::SparseMatrix<double>& krr, std::vector
     dvr = x.col(1);
     return {};
   }
-  log::info("compatibility correction: conjugate gradients did not reach ", kTolerance,
-            " on ", krr.rows(), " unknowns; factorising instead");
+  log::info("compatibility correction: conjugate gradients did not reach ", kTolerance, " on ",
+            krr.rows(), " unknowns; factorising instead");
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(krr);
   if (ldlt.info() != Eigen::Success) return "the factorisation of K_rr failed";
   dur = ldlt.solve(rhs_u);

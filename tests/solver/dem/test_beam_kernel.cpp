@@ -121,6 +121,19 @@ double force_scale(const Beam& b) {
   return b.k.axial * b.section.length;
 }
 
+// Units differ by rows (N/m, N, N m): each 3×3 block of `got` against its own scale in
+// `expected`, to `rel`.
+void expect_blockwise_near(const Matrix12d& got, const Matrix12d& expected, double rel) {
+  const double scale = expected.cwiseAbs().maxCoeff();
+  for (int rb = 0; rb < 4; ++rb)
+    for (int cb = 0; cb < 4; ++cb) {
+      const auto e = expected.block<3, 3>(3 * rb, 3 * cb);
+      const double s = std::max(e.cwiseAbs().maxCoeff(), 1e-30 * scale);
+      EXPECT_LT((got.block<3, 3>(3 * rb, 3 * cb) - e).cwiseAbs().maxCoeff(), rel * s)
+          << rb << "," << cb;
+    }
+}
+
 } // namespace
 
 TEST(BeamKernel, SectionFollowsTheDocumentedFormulas) {
@@ -221,17 +234,8 @@ TEST(BeamKernel, ReferenceTangentIsTheTextbookFrameElement) {
     Matrix12d t = Matrix12d::Zero();
     for (int blk = 0; blk < 4; ++blk) t.block<3, 3>(3 * blk, 3 * blk) = lambda;
     const Matrix12d expected = t * textbook_local(b.section) * t.transpose();
-    const double scale = expected.cwiseAbs().maxCoeff();
-    // Units differ by rows (N/m, N, N m); compare each block against its own scale.
-    for (int rb = 0; rb < 4; ++rb) {
-      for (int cb = 0; cb < 4; ++cb) {
-        const auto e = expected.block<3, 3>(3 * rb, 3 * cb);
-        const auto g = k.block<3, 3>(3 * rb, 3 * cb);
-        const double s = std::max(e.cwiseAbs().maxCoeff(), 1e-30 * scale);
-        EXPECT_LT((g - e).cwiseAbs().maxCoeff(), 1e-12 * s) << rb << "," << cb;
-      }
-    }
-    EXPECT_LT((k - k.transpose()).cwiseAbs().maxCoeff(), 1e-12 * scale);
+    expect_blockwise_near(k, expected, 1e-12);
+    EXPECT_LT((k - k.transpose()).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff());
   }
 }
 
@@ -244,13 +248,7 @@ TEST(BeamKernel, ClosedFormTangentIsTheKernelsAtTheRelaxedStateOnly) {
     const Matrix12d ad =
         beam_tangent(b.k, b.ends, b.bonded.x_i, b.bonded.q_i, b.bonded.x_j, b.bonded.q_j);
     const Matrix12d closed = frame_element_tangent(b.k, b.bonded.x_j - b.bonded.x_i);
-    for (int rb = 0; rb < 4; ++rb)
-      for (int cb = 0; cb < 4; ++cb) {
-        const auto e = ad.block<3, 3>(3 * rb, 3 * cb);
-        const double s = std::max(e.cwiseAbs().maxCoeff(), 1e-30 * ad.cwiseAbs().maxCoeff());
-        EXPECT_LT((closed.block<3, 3>(3 * rb, 3 * cb) - e).cwiseAbs().maxCoeff(), 1e-12 * s)
-            << rb << "," << cb;
-      }
+    expect_blockwise_near(closed, ad, 1e-12);
     // Assembled on two DEs: relaxed gives the closed form, loaded the kernel's derivative.
     const MatX2i pairs = (MatX2i(1, 2) << 0, 1).finished();
     for (const bool loaded : {false, true}) {

@@ -2,10 +2,16 @@
 // files (data/cases/small/01_coupled_bar*.yaml): FE only, DE only and half/half coupled,
 // and the solver's handling of bad cases.
 #include "shared/io/h5.hpp"
+#include "shared/mesh/gmsh_reader.hpp"
+#include "shared/mesh/volume_mesh.hpp"
 #include "shared/util/error.hpp"
 #include "solver/run/run_case.hpp"
 
 #include <gtest/gtest.h>
+
+#include <numbers>
+
+#include <cmath>
 
 #include <cstdlib>
 #include <filesystem>
@@ -180,4 +186,26 @@ TEST(CoupledBarCase, MidpointRowsLeaveTheFeStrainSmoothAtTheInterface) {
   EXPECT_LT(jump["face"], 0.95);
   EXPECT_GT(jump["centre"], 1.05);
   EXPECT_LT(std::abs(jump["midpoint"] - 1), 0.02);
+}
+
+// Every shipped case file resolves (schema, ranges, choices), and the Charpy case's Gmsh
+// part is the bar it describes: 55 x 10 x 10 mm less a 2 mm V-notch, T4, with the named
+// surfaces its conditions stand on.
+TEST(ShippedCases, EveryCaseResolvesAndTheCharpyMeshIsTheNotchedBar) {
+  Index cases = 0;
+  for (const fs::path& dir : {kCases, kCases / "small"})
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().extension() == ".yaml") {
+        EXPECT_NO_THROW((void)resolve_case(e.path(), {})) << e.path();
+        ++cases;
+      }
+  EXPECT_GE(cases, 10);
+  const VolumeMesh m = read_gmsh(fs::path(FDEM_DATA_DIR) / "meshes" / "charpy_t4.msh");
+  EXPECT_EQ(m.type, ElementType::T4);
+  EXPECT_GE(m.num_elements(), 2000);
+  // The notch: a 45° V (half opening depth × tan 22.5° at the face) 2 mm deep, 10 mm thick.
+  const double notch = 0.002 * (0.002 * std::tan(std::numbers::pi / 8.0)) * 0.010;
+  EXPECT_NEAR(mesh_volume(m), 0.055 * 0.010 * 0.010 - notch, 1e-12);
+  for (const char* g : {"striker", "anvil_left", "anvil_right", "notch"})
+    EXPECT_TRUE(m.node_groups.count(g) > 0) << g;
 }
