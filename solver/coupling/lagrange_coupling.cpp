@@ -4,7 +4,6 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <numeric>
 
 namespace fdem {
 
@@ -75,51 +74,37 @@ LagrangeCoupling::LagrangeCoupling(CouplingInterface interface, const FemModel& 
 void LagrangeCoupling::invert_de_blocks(const DemModel& de) {
   const ParticleState& ps = de.particles();
   const Index p_count = num_points();
-  std::vector<Index> order(static_cast<std::size_t>(p_count));
-  std::iota(order.begin(), order.end(), Index{0});
-  const auto particle = [&](Index k) {
-    return interface_.points[static_cast<std::size_t>(k)].particle;
-  };
-  std::stable_sort(order.begin(), order.end(),
-                   [&](Index x, Index y) { return particle(x) < particle(y); });
-  for (std::size_t q = 0; q < order.size(); ++q) {
-    if (q == 0 || particle(order[q]) != particle(order[q - 1]))
-      group_begin_.push_back(static_cast<Index>(q));
-    group_points_.push_back(order[q]);
-  }
-  group_begin_.push_back(p_count);
-  for (std::size_t g = 0; g + 1 < group_begin_.size(); ++g) {
-    const Index first = group_begin_[g], m = group_begin_[g + 1] - first;
-    const Index p = particle(group_points_[static_cast<std::size_t>(first)]);
-    // D = C_DE M_DE⁻¹ C_DEᵀ on this DE's rows: (1/m) I on free translations plus
-    // [d_k]× I⁻¹ [d_l]×ᵀ through the rotation; inert rows as unit pivots.
-    Eigen::MatrixXd d = Eigen::MatrixXd::Zero(3 * m, 3 * m);
-    for (Index x = 0; x < m; ++x)
-      for (Index y = 0; y < m; ++y) {
-        const Index kx = group_points_[static_cast<std::size_t>(first + x)];
-        const Index ky = group_points_[static_cast<std::size_t>(first + y)];
-        for (int c = 0; c < 3; ++c)
-          if (!de.translation_prescribed(p, c)) d(3 * x + c, 3 * y + c) += 1.0 / ps.mass[p];
-        if (lever_arm_ && !de.rotation_prescribed(p))
-          d.block<3, 3>(3 * x, 3 * y) += skew(arm_[static_cast<std::size_t>(kx)]) *
-                                         skew(arm_[static_cast<std::size_t>(ky)]).transpose() /
-                                         ps.inertia[p];
-      }
-    for (Index x = 0; x < m; ++x)
-      for (int c = 0; c < 3; ++c) {
-        const Index k = group_points_[static_cast<std::size_t>(first + x)];
-        if (!inert_[static_cast<std::size_t>(3 * k + c)]) continue;
-        d.row(3 * x + c).setZero();
-        d.col(3 * x + c).setZero();
-        d(3 * x + c, 3 * x + c) = 1.0;
-      }
-    Eigen::LLT<Eigen::MatrixXd> llt(d);
+  // One point per DE: two points on one DE make its block of D singular (the rows
+  // −(v + ω × d₁) and −(v + ω × d₂) differ by ω × (d₁ − d₂), of rank 2).
+  std::vector<Index> particles;
+  for (const CouplingPoint& cp : interface_.points) particles.push_back(cp.particle);
+  std::sort(particles.begin(), particles.end());
+  if (const auto twice = std::adjacent_find(particles.begin(), particles.end());
+      twice != particles.end())
+    throw_input("coupling: DE ", *twice, " has more than one coupling point (allowed: one)");
+  de_inverse_.resize(static_cast<std::size_t>(p_count));
+  for (Index k = 0; k < p_count; ++k) {
+    const Index p = interface_.points[static_cast<std::size_t>(k)].particle;
+    // D_k = C_DE M_DE⁻¹ C_DEᵀ on this point's rows: (1/m) I on free translations plus
+    // [d]× I⁻¹ [d]×ᵀ through the rotation; inert rows as unit pivots.
+    Mat3 d = Mat3::Zero();
+    for (int c = 0; c < 3; ++c)
+      if (!de.translation_prescribed(p, c)) d(c, c) = 1.0 / ps.mass[p];
+    if (lever_arm_ && !de.rotation_prescribed(p)) {
+      const Mat3 s = skew(arm_[static_cast<std::size_t>(k)]);
+      d += s * s.transpose() / ps.inertia[p];
+    }
+    for (int c = 0; c < 3; ++c) {
+      if (!inert_[static_cast<std::size_t>(3 * k + c)]) continue;
+      d.row(c).setZero();
+      d.col(c).setZero();
+      d(c, c) = 1.0;
+    }
+    const Eigen::LLT<Mat3> llt(d);
     if (llt.info() != Eigen::Success)
       throw_runtime("coupling: the DE block of L = C M^-1 C^T at DE ", p,
                     " is not positive definite; check the DE masses and inertias");
-    const Eigen::MatrixXd inv = llt.solve(Eigen::MatrixXd::Identity(3 * m, 3 * m));
-    group_inverse_.push_back(de_inverse_.size());
-    de_inverse_.insert(de_inverse_.end(), inv.data(), inv.data() + inv.size());
+    de_inverse_[static_cast<std::size_t>(k)] = llt.solve(Mat3::Identity());
   }
 }
 
@@ -154,30 +139,21 @@ void LagrangeCoupling::factorise_condensed(const FemModel& fe, const FemState& f
   std::vector<Eigen::Triplet<double>> t;
   for (Index i = 0; i < num_condensed_; ++i)
     t.emplace_back(i, i, dof_mass[static_cast<std::size_t>(i)]);
-  for (std::size_t g = 0; g + 1 < group_begin_.size(); ++g) {
-    const Index first = group_begin_[g], m = group_begin_[g + 1] - first;
-    const double* inv = de_inverse_.data() + group_inverse_[g];
-    for (Index x = 0; x < m; ++x)
-      for (Index y = 0; y < m; ++y) {
-        const Index kx = group_points_[static_cast<std::size_t>(first + x)];
-        const Index ky = group_points_[static_cast<std::size_t>(first + y)];
-        const CouplingPoint& px = points[static_cast<std::size_t>(kx)];
-        const CouplingPoint& py = points[static_cast<std::size_t>(ky)];
-        const auto& dx = dof_[static_cast<std::size_t>(kx)];
-        const auto& dy = dof_[static_cast<std::size_t>(ky)];
-        for (int c = 0; c < 3; ++c)
-          for (int e = 0; e < 3; ++e) {
-            const double v = inv[(3 * y + e) * (3 * m) + 3 * x + c];
-            if (v == 0.0) continue;
-            for (int a = 0; a < px.num_nodes; ++a) {
-              const Index i = dx[static_cast<std::size_t>(3 * a + c)];
-              if (i < 0) continue;
-              for (int b = 0; b < py.num_nodes; ++b) {
-                const Index j = dy[static_cast<std::size_t>(3 * b + e)];
-                if (j >= 0) t.emplace_back(i, j, px.shape[a] * v * py.shape[b]);
-              }
-            }
+  for (Index k = 0; k < p_count; ++k) {
+    const Mat3& inv = de_inverse_[static_cast<std::size_t>(k)];
+    const CouplingPoint& pk = points[static_cast<std::size_t>(k)];
+    const auto& dk = dof_[static_cast<std::size_t>(k)];
+    for (int c = 0; c < 3; ++c)
+      for (int e = 0; e < 3; ++e) {
+        if (inv(c, e) == 0.0) continue;
+        for (int a = 0; a < pk.num_nodes; ++a) {
+          const Index i = dk[static_cast<std::size_t>(3 * a + c)];
+          if (i < 0) continue;
+          for (int b = 0; b < pk.num_nodes; ++b) {
+            const Index j = dk[static_cast<std::size_t>(3 * b + e)];
+            if (j >= 0) t.emplace_back(i, j, pk.shape[a] * inv(c, e) * pk.shape[b]);
           }
+        }
       }
   }
   Eigen::SparseMatrix<double> s(num_condensed_, num_condensed_);
@@ -192,25 +168,9 @@ void LagrangeCoupling::factorise_condensed(const FemModel& fe, const FemState& f
 }
 
 void LagrangeCoupling::apply_de_inverse(Eigen::VectorXd& x) const {
-  Eigen::VectorXd local;
-  for (std::size_t g = 0; g + 1 < group_begin_.size(); ++g) {
-    const Index first = group_begin_[g], m = group_begin_[g + 1] - first;
-    const Eigen::Map<const Eigen::MatrixXd> inv(de_inverse_.data() + group_inverse_[g], 3 * m,
-                                                3 * m);
-    if (m == 1) {
-      const Index k = group_points_[static_cast<std::size_t>(first)];
-      const Vec3 v = inv.topLeftCorner<3, 3>() * x.segment<3>(3 * k);
-      x.segment<3>(3 * k) = v;
-      continue;
-    }
-    local.resize(3 * m);
-    for (Index q = 0; q < m; ++q)
-      local.segment<3>(3 * q) =
-          x.segment<3>(3 * group_points_[static_cast<std::size_t>(first + q)]);
-    local = (inv * local).eval();
-    for (Index q = 0; q < m; ++q)
-      x.segment<3>(3 * group_points_[static_cast<std::size_t>(first + q)]) =
-          local.segment<3>(3 * q);
+  for (Index k = 0; k < num_points(); ++k) {
+    const Vec3 v = de_inverse_[static_cast<std::size_t>(k)] * x.segment<3>(3 * k);
+    x.segment<3>(3 * k) = v;
   }
 }
 

@@ -28,9 +28,10 @@
 // and gets Λ = 0 (counted in num_inert_rows()).
 // L (3P × 3P, SPD) is never factorised. With the DEs' lumped masses and inertias it splits
 // into L = D + B W Bᵀ: D = C_DE M_DE⁻¹ C_DEᵀ is block diagonal (one 3×3 block per coupled
-// DE), and B W Bᵀ = C_FE M_FE⁻¹ C_FEᵀ has the rank of the FE interface dofs, far fewer than
-// the rows where the cost matters (tens of DEs per FE face; with a few DEs per face the two
-// are of a size and both cost little). The Sherman–Morrison–Woodbury identity
+// DE: one point per DE, as the interface finds them), and B W Bᵀ = C_FE M_FE⁻¹ C_FEᵀ has the rank
+// of the FE interface dofs, far fewer than the rows where the cost matters (tens of DEs per FE
+// face; with a few DEs per face the two are of a size and both cost little). The
+// Sherman–Morrison–Woodbury identity
 //   L⁻¹ = D⁻¹ − D⁻¹ B S⁻¹ Bᵀ D⁻¹,   S = M_FE + Bᵀ D⁻¹ B,
 // leaves the sparse Cholesky to S, one row per free FE interface dof, whose pattern is
 // that of the interface faces (S is the FE interface mass with the DEs' masses condensed
@@ -54,7 +55,7 @@ class LagrangeCoupling {
 public:
   LagrangeCoupling() = default; // no interface: apply() does nothing
   // Uses fs.mass and de.particles().mass as they are now. InputError if a point refers to a
-  // node or particle that does not exist or an inactive FE node.
+  // node or particle that does not exist or an inactive FE node, or if a DE has two points.
   LagrangeCoupling(CouplingInterface interface, const FemModel& fe, const FemState& fs,
                    const DemModel& de, bool lever_arm = true);
 
@@ -100,18 +101,12 @@ private:
   double fe_inv_mass(const FemModel& fe, const FemState& fs, Index node, int c) const;
   void invert_de_blocks(const DemModel& de);
   void factorise_condensed(const FemModel& fe, const FemState& fs);
-  // D⁻¹ x on the rows of every group, in place.
+  // D⁻¹ x, point by point, in place.
   void apply_de_inverse(Eigen::VectorXd& x) const;
   CouplingInterface interface_;
   bool lever_arm_ = true;
-  std::vector<Vec3> arm_; // d_k (zero without the lever arm)
-  // The points of one DE form one block of D (a DE has one point per interface, but the
-  // algebra does not need it): groups of points, ascending by DE, and per group the offset
-  // of its (3m)² dense D⁻¹ in de_inverse_.
-  std::vector<Index> group_begin_;  // into group_points_, one past the end last
-  std::vector<Index> group_points_; // point indices
-  std::vector<std::size_t> group_inverse_;
-  std::vector<double> de_inverse_; // column-major blocks
+  std::vector<Vec3> arm_;        // d_k (zero without the lever arm)
+  std::vector<Mat3> de_inverse_; // per point, its block of D inverted
   // Per point and node a, the condensed dof of component c (−1: constrained or inert).
   std::vector<std::array<Index, 24>> dof_;
   Index num_condensed_ = 0;

@@ -368,6 +368,18 @@ TEST(CouplingInterface, RegionWithoutCoupledDEIsAnError) {
                InputError);
 }
 
+// A DE with two points (the rows of another DE's face point read against it) is refused:
+// its block of D would be singular, its rows differing by ω × (d₁ − d₂).
+TEST(LagrangeCoupling, ADeWithTwoPointsIsRefused) {
+  CoupledBar bar;
+  CouplingInterface iface = bar.coupling.interface();
+  ASSERT_GT(iface.points.size(), 4u);
+  CouplingPoint extra = iface.points[3];
+  extra.particle = iface.points[0].particle;
+  iface.points.push_back(extra);
+  EXPECT_THROW(LagrangeCoupling(iface, bar.fe, bar.fs, *bar.de, true), InputError);
+}
+
 // A coupled DE whose translation along x a condition holds: its x row is the condition's
 // (inert, Λ_x = 0), the other rows still hold. Pulling the face to the DE through the FE
 // nodes and the DE's rotation, the row fought the condition: on the Kalthoff symmetry
