@@ -121,6 +121,11 @@ double force_scale(const Beam& b) {
   return b.k.axial * b.section.length;
 }
 
+// The kernel's derivative at the beam's bonding (relaxed) state.
+Matrix12d tangent_at_bonding(const Beam& b) {
+  return beam_tangent(b.k, b.ends, b.bonded.x_i, b.bonded.q_i, b.bonded.x_j, b.bonded.q_j);
+}
+
 // Units differ by rows (N/m, N, N m): each 3×3 block of `got` against its own scale in
 // `expected`, to `rel`.
 void expect_blockwise_near(const Matrix12d& got, const Matrix12d& expected, double rel) {
@@ -224,8 +229,7 @@ TEST(BeamKernel, ReferenceTangentIsTheTextbookFrameElement) {
   std::mt19937 rng(5);
   for (int trial = 0; trial < 10; ++trial) {
     const Beam b = skew_beam(rng);
-    const Matrix12d k =
-        beam_tangent(b.k, b.ends, b.bonded.x_i, b.bonded.q_i, b.bonded.x_j, b.bonded.q_j);
+    const Matrix12d k = tangent_at_bonding(b);
     // Local axes: X along the beam, Y, Z any right-handed completion (circular section).
     const Vec3 x = (b.bonded.x_j - b.bonded.x_i).normalized();
     const Vec3 y = x.unitOrthogonal(), z = x.cross(y);
@@ -245,8 +249,7 @@ TEST(BeamKernel, ClosedFormTangentIsTheKernelsAtTheRelaxedStateOnly) {
   std::mt19937 rng(9);
   for (int trial = 0; trial < 10; ++trial) {
     const Beam b = skew_beam(rng);
-    const Matrix12d ad =
-        beam_tangent(b.k, b.ends, b.bonded.x_i, b.bonded.q_i, b.bonded.x_j, b.bonded.q_j);
+    const Matrix12d ad = tangent_at_bonding(b);
     const Matrix12d closed = frame_element_tangent(b.k, b.bonded.x_j - b.bonded.x_i);
     expect_blockwise_near(closed, ad, 1e-12);
     // Assembled on two DEs: relaxed gives the closed form, loaded the kernel's derivative.
