@@ -3,7 +3,6 @@
 #include "shared/util/error.hpp"
 
 #include <algorithm>
-#include <numeric>
 
 namespace fdem {
 
@@ -29,22 +28,23 @@ BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
     if (i < 0 || j < 0 || i >= np || j >= np)
       throw_input("bond ", b, " = (", i, ", ", j, "): particle index out of range [0, ", np, ")");
     if (i >= j) throw_input("bond ", b, " = (", i, ", ", j, "): pairs must have i < j");
-    const Vec3 xi = position.row(i).transpose(), xj = position.row(j).transpose();
-    if (!((xj - xi).norm() > 0.0))
+    if (!((position.row(j) - position.row(i)).norm() > 0.0))
       throw_input("bond ", b, " = (", i, ", ", j, "): the two centres coincide");
-    rebond_beam(set, b, xi, orientation[i], radius[i], xj, orientation[j], radius[j], material);
+    if (!(radius[i] > 0.0) || !(radius[j] > 0.0))
+      throw_input("bond ", b, " = (", i, ", ", j, "): radii ", radius[i], " and ", radius[j],
+                  " m (allowed > 0)");
   }
-  // Duplicates: sort a permutation by (i, j).
-  std::vector<Index> order(nb);
-  std::iota(order.begin(), order.end(), Index{0});
-  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
-    return pairs(a, 0) != pairs(b, 0) ? pairs(a, 0) < pairs(b, 0) : pairs(a, 1) < pairs(b, 1);
-  });
-  for (Index k = 1; k < nb; ++k) {
-    const Index a = order[k - 1], b = order[k];
-    if (pairs(a, 0) == pairs(b, 0) && pairs(a, 1) == pairs(b, 1))
-      throw_input("bonds ", a, " and ", b, " both join particles (", pairs(b, 0), ", ", pairs(b, 1),
-                  "): each pair may be bonded once");
+  // Each beam on its own, from inputs checked above (the DE model rebuilds every beam at
+  // each remeshing event, so this loop is part of an event's cost).
+#pragma omp parallel for schedule(static) if (nb >= 4096)
+  for (Index b = 0; b < nb; ++b) {
+    const Index i = pairs(b, 0), j = pairs(b, 1);
+    const Vec3 xi = position.row(i).transpose(), xj = position.row(j).transpose();
+    const double length = (xj - xi).norm();
+    set.section[b] = make_beam_section(material, radius[i], radius[j], length);
+    set.stiffness[b] = beam_stiffness(set.section[b]);
+    set.ends[b] = bond_beam(xi, orientation[i], xj, orientation[j]);
+    set.contact_distance[b] = std::min(radius[i] + radius[j], length);
   }
   set.incidence_offset.assign(np + 1, 0);
   for (Index b = 0; b < nb; ++b) {
@@ -58,6 +58,18 @@ BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
     set.incidence[fill[pairs(b, 0)]++] = 2 * b;
     set.incidence[fill[pairs(b, 1)]++] = 2 * b + 1;
   }
+  // Duplicates, through each particle's beams to higher neighbours (linear in the beams).
+  std::vector<Index> seen_from(np, -1), seen_beam(np, -1);
+  for (Index p = 0; p < np; ++p)
+    for (Index e = set.incidence_offset[p]; e < set.incidence_offset[p + 1]; ++e) {
+      if (set.incidence[e] & 1) continue; // p is the beam's second end
+      const Index b = set.incidence[e] >> 1, q = pairs(b, 1);
+      if (seen_from[q] == p)
+        throw_input("bonds ", seen_beam[q], " and ", b, " both join particles (", p, ", ", q,
+                    "): each pair may be bonded once");
+      seen_from[q] = p;
+      seen_beam[q] = b;
+    }
   return set;
 }
 
