@@ -28,7 +28,7 @@ bool relaxed(const BeamStiffness& k, const BeamEnds& ends, const Vec3& x_i, cons
 
 Matrix12d beam_tangent_at(const BeamStiffness& k, const BeamEnds& ends, const Vec3& x_i,
                           const Quat& q_i, const Vec3& x_j, const Quat& q_j) {
-  return relaxed(k, ends, x_i, q_i, x_j, q_j) ? frame_element_tangent(k, x_j - x_i)
+  return relaxed(k, ends, x_i, q_i, x_j, q_j) ? beam_reference_tangent(k, x_j - x_i)
                                               : beam_tangent(k, ends, x_i, q_i, x_j, q_j);
 }
 
@@ -54,9 +54,7 @@ assemble_beam_tangent(const MatX3d& position, const std::vector<Quat>& orientati
       throw_input("assemble_beam_tangent: beam ", b, " = (", i, ", ", j, ") out of range");
     const Vec3 x_i = position.row(i).transpose(), x_j = position.row(j).transpose();
     const Matrix12d k =
-        relaxed(stiffness[b], ends[b], x_i, orientation[i], x_j, orientation[j])
-            ? frame_element_tangent(stiffness[b], x_j - x_i)
-            : beam_tangent(stiffness[b], ends[b], x_i, orientation[i], x_j, orientation[j]);
+        beam_tangent_at(stiffness[b], ends[b], x_i, orientation[i], x_j, orientation[j]);
     const Index base[2] = {6 * i, 6 * j};
     for (int r = 0; r < 12; ++r)
       for (int c = 0; c < 12; ++c)

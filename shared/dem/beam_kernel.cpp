@@ -118,10 +118,10 @@ Matrix12d beam_tangent(const BeamStiffness& k, const BeamEnds& ends, const Vec3&
   return tangent;
 }
 
-Matrix12d frame_element_tangent(const BeamStiffness& k, const Vec3& axis) {
+Matrix12d beam_reference_tangent(const BeamStiffness& k, const Vec3& d) {
   // The textbook element (beam_kernel.hpp, "SIGNS OF EQ. 10") in world axes: with the
   // circular section the bending blocks are isotropic about X, so only X enters.
-  const Vec3 x = axis.normalized();
+  const Vec3 x = d.normalized();
   const Mat3 xx = x * x.transpose();
   const Mat3 perp = Mat3::Identity() - xx;
   const Mat3 s = skew(x);
@@ -136,10 +136,6 @@ Matrix12d frame_element_tangent(const BeamStiffness& k, const Vec3& axis) {
       -uu, ut, uu, ut,            //
       ut, tt_other, -ut, tt_same;
   return t;
-}
-
-Matrix12d beam_reference_tangent(const BeamStiffness& k, const Vec3& d) {
-  return frame_element_tangent(k, d);
 }
 
 } // namespace fdem

@@ -180,12 +180,9 @@ using Matrix12d = Eigen::Matrix<double, 12, 12>;
 Matrix12d beam_tangent(const BeamStiffness& k, const BeamEnds& ends, const Vec3& x_i,
                        const Quat& q_i, const Vec3& x_j, const Quat& q_j);
 
-// The tangent at a relaxed state (u = 0, β = 0, τ = 0), where the geometric terms vanish:
-// the textbook frame element along `axis`, in closed form (beam_tangent gives the same to
-// round-off at 20× the cost).
-Matrix12d frame_element_tangent(const BeamStiffness& k, const Vec3& axis);
-
-// Tangent at the relaxed (bonding) state of a beam along d = x_j − x_i with |d| = l_μ.
+// Tangent at a relaxed state (u = 0, β = 0, τ = 0) of a beam along d = x_j − x_i, where
+// the geometric terms vanish: the textbook frame element along d, in closed form
+// (beam_tangent gives the same to round-off at 20× the cost).
 Matrix12d beam_reference_tangent(const BeamStiffness& k, const Vec3& d);
 
 } // namespace fdem

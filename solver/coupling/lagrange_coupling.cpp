@@ -44,27 +44,18 @@ LagrangeCoupling::LagrangeCoupling(CouplingInterface interface, const FemModel& 
   touched_nodes_.erase(std::unique(touched_nodes_.begin(), touched_nodes_.end()),
                        touched_nodes_.end());
   // A row is inert (a unit pivot, decoupled from the others, with W = 0 gives Λ = 0) when
-  // nothing can meet it, or when the DE's own translation along it follows a condition:
-  // the condition holds it, and the coupling could only pull the face to it, through the
-  // FE nodes off the condition's plane and the DE's rotation, with a large multiplier of
-  // alternating sign and spurious work (docs/remeshing.md, "Parts cut from one packing").
-  // A DE whose translation is free has 1/m on the row's diagonal, so only the second case
-  // occurs with finite masses; the first is kept for a row that meets nothing at all.
+  // the DE's own translation along it follows a condition: the condition holds it, and the
+  // coupling could only pull the face to it, through the FE nodes off the condition's plane
+  // and the DE's rotation, with a large multiplier of alternating sign and spurious work
+  // (docs/remeshing.md, "Parts cut from one packing"). Every other row has the DE's 1/m > 0
+  // on its diagonal.
   inert_.assign(static_cast<std::size_t>(3 * p_count), 0);
-  for (Index k = 0; k < p_count; ++k) {
-    const CouplingPoint& cp = interface_.points[static_cast<std::size_t>(k)];
-    for (int c = 0; c < 3; ++c) {
-      double fe_diag = 0.0;
-      for (int a = 0; a < cp.num_nodes; ++a)
-        fe_diag += cp.shape[a] * cp.shape[a] * fe_inv_mass(fe, fs, cp.nodes[a], c);
-      const bool held = de.translation_prescribed(cp.particle, c);
-      const double de_diag = held ? 0.0 : 1.0 / ps.mass[cp.particle];
-      if (held || !(fe_diag + de_diag > 0.0)) {
+  for (Index k = 0; k < p_count; ++k)
+    for (int c = 0; c < 3; ++c)
+      if (de.translation_prescribed(interface_.points[static_cast<std::size_t>(k)].particle, c)) {
         inert_[static_cast<std::size_t>(3 * k + c)] = 1;
         ++inert_rows_;
       }
-    }
-  }
   invert_de_blocks(de);
   factorise_condensed(fe, fs);
   lambda_ = MatX3d::Zero(p_count, 3);

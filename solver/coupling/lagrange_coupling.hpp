@@ -24,8 +24,8 @@
 //
 // A dof that follows a boundary condition has M⁻¹ = 0: it is moved by its condition and
 // the coupling force on it becomes part of that condition's reaction. A row whose DE
-// translation follows a condition, or that nothing can meet, is left to the conditions
-// and gets Λ = 0 (counted in num_inert_rows()).
+// translation follows a condition is left to the condition and gets Λ = 0 (counted in
+// num_inert_rows()).
 // L (3P × 3P, SPD) is never factorised. With the DEs' lumped masses and inertias it splits
 // into L = D + B W Bᵀ: D = C_DE M_DE⁻¹ C_DEᵀ is block diagonal (one 3×3 block per coupled
 // DE: one point per DE, as the interface finds them), and B W Bᵀ = C_FE M_FE⁻¹ C_FEᵀ has the rank

@@ -250,7 +250,7 @@ TEST(BeamKernel, ClosedFormTangentIsTheKernelsAtTheRelaxedStateOnly) {
   for (int trial = 0; trial < 10; ++trial) {
     const Beam b = skew_beam(rng);
     const Matrix12d ad = tangent_at_bonding(b);
-    const Matrix12d closed = frame_element_tangent(b.k, b.bonded.x_j - b.bonded.x_i);
+    const Matrix12d closed = beam_reference_tangent(b.k, b.bonded.x_j - b.bonded.x_i);
     expect_blockwise_near(closed, ad, 1e-12);
     // Assembled on two DEs: relaxed gives the closed form, loaded the kernel's derivative.
     const MatX2i pairs = (MatX2i(1, 2) << 0, 1).finished();
@@ -264,7 +264,7 @@ TEST(BeamKernel, ClosedFormTangentIsTheKernelsAtTheRelaxedStateOnly) {
       const Matrix12d expected = beam_tangent(b.k, b.ends, c.x_i, c.q_i, c.x_j, c.q_j);
       EXPECT_LT((k - expected).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff());
       if (loaded) {
-        const Matrix12d linear = frame_element_tangent(b.k, c.x_j - c.x_i);
+        const Matrix12d linear = beam_reference_tangent(b.k, c.x_j - c.x_i);
         EXPECT_GT((expected - linear).cwiseAbs().maxCoeff(), 1e-4 * expected.cwiseAbs().maxCoeff());
       }
     }

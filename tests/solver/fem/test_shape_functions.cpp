@@ -171,38 +171,30 @@ TYPED_TEST(ShapeFunctions, DerivativesMatchCentralDifferences) {
   }
 }
 
-// On a face of h8_faces the H8 functions of the face's corners are the Q4 functions of the
-// face, in its cyclic order, and the other four vanish; likewise T4 and T3 on t4_faces.
-TEST(ShapeFunctions, H8RestrictedToAFaceIsQ4) {
-  std::mt19937 rng(4);
-  for (const auto& face : h8_faces)
+// On each face of `faces` the volume's functions of the face's corners are the face
+// element's functions, in its cyclic order, and the others vanish.
+template <class Volume, class Face, class Faces>
+void expect_restriction_is_the_face_element(const Faces& faces, unsigned seed) {
+  std::mt19937 rng(seed);
+  for (const auto& face : faces)
     for (int s = 0; s < 20; ++s) {
-      const auto st = Q4::random(rng);
-      const auto q = Q4::shape(st);
-      std::array<double, 3> xi{0.0, 0.0, 0.0};
-      for (int c = 0; c < 4; ++c)
-        for (int k = 0; k < 3; ++k) xi[k] += q[c] * h8_reference_nodes[face[c]][k];
-      const auto n = H8::shape(xi);
-      std::array<double, 8> expected{};
-      for (int c = 0; c < 4; ++c) expected[face[c]] = q[c];
-      for (int a = 0; a < 8; ++a) EXPECT_NEAR(n[a], expected[a], 1e-14) << "node " << a;
+      const auto f = Face::shape(Face::random(rng));
+      typename Volume::Point xi{};
+      for (int c = 0; c < Face::nodes; ++c)
+        for (int k = 0; k < 3; ++k) xi[k] += f[c] * Volume::node(face[c])[k];
+      const auto n = Volume::shape(xi);
+      std::array<double, Volume::nodes> expected{};
+      for (int c = 0; c < Face::nodes; ++c) expected[face[c]] = f[c];
+      for (int a = 0; a < Volume::nodes; ++a) EXPECT_NEAR(n[a], expected[a], 1e-14) << "node " << a;
     }
 }
 
+TEST(ShapeFunctions, H8RestrictedToAFaceIsQ4) {
+  expect_restriction_is_the_face_element<H8, Q4>(h8_faces, 4);
+}
+
 TEST(ShapeFunctions, T4RestrictedToAFaceIsT3) {
-  std::mt19937 rng(5);
-  for (const auto& face : t4_faces)
-    for (int s = 0; s < 20; ++s) {
-      const auto l = T3::random(rng);
-      const auto t = T3::shape(l);
-      std::array<double, 3> xi{0.0, 0.0, 0.0};
-      for (int c = 0; c < 3; ++c)
-        for (int k = 0; k < 3; ++k) xi[k] += t[c] * t4_reference_nodes[face[c]][k];
-      const auto n = T4::shape(xi);
-      std::array<double, 4> expected{};
-      for (int c = 0; c < 3; ++c) expected[face[c]] = t[c];
-      for (int a = 0; a < 4; ++a) EXPECT_NEAR(n[a], expected[a], 1e-14) << "node " << a;
-    }
+  expect_restriction_is_the_face_element<T4, T3>(t4_faces, 5);
 }
 
 TEST(ShapeFunctions, ByElementTypePadsT4WithZeros) {
