@@ -1,6 +1,7 @@
 #include "cooker/cook.hpp"
 
 #include "cooker/cell_grid.hpp"
+#include "cooker/cell_list.hpp"
 #include "cooker/random.hpp"
 #include "cooker/relaxation.hpp"
 #include "cooker/resource_guard.hpp"
@@ -17,6 +18,7 @@
 #include <limits>
 #include <numbers>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 namespace fdem {
@@ -85,6 +87,7 @@ std::string config_text(const CookConfig& c) {
     os << "fixed_spheres: " << c.around.fixed_radius.size() << '\n'
        << "open_triangles: "
        << std::count(c.around.open_triangle.begin(), c.around.open_triangle.end(), 1) << '\n';
+  if (c.start_radius.size() > 0) os << "start_spheres: " << c.start_radius.size() << '\n';
   os << "cooker_version: " << version() << '\n';
   return os.str();
 }
@@ -110,6 +113,12 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
       (around.fixed_radius.size() > 0 && !(around.fixed_radius.array() > 0.0).all()))
     throw_input("fixed spheres: ", around.fixed_position.rows(), " centres and ",
                 around.fixed_radius.size(), " radii (allowed: as many, all radii > 0)");
+
+  if (config.start_position.rows() != config.start_radius.size() ||
+      (config.start_radius.size() > 0 && !(config.start_radius.array() > 0.0).all()) ||
+      !config.start_position.allFinite())
+    throw_input("start spheres: ", config.start_position.rows(), " centres and ",
+                config.start_radius.size(), " radii (allowed: as many, finite, all radii > 0)");
 
   const RadiusDistribution& law = config.radii;
   const double r_mean = law.mean_radius(), r_max = law.r_max();
@@ -178,7 +187,8 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
     }
     for (double v : part) effective_volume += v;
     // Behind an open triangle lie the fixed spheres' own wall layer, which the new spheres
-    // fill: no layer of their own is taken off there.
+    // fill, or (cut from a packing) spheres whose centres are as dense up to it as inside:
+    // either way no layer of their own is taken off there.
     for (Index t = 0; t < geometry.num_triangles(); ++t)
       if (config.around.open(t))
         effective_volume += layer * 0.5 *
@@ -196,12 +206,31 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
   // Seeding: sphere i draws its radius and position from its own stream, so
   // the result is independent of threads; a radius that finds no room after
   // many tries (thin walls) is redrawn, and the redraws are reported.
+  // The start spheres first; the seeds fill the rest of the count where they leave room.
+  const Index n_start = config.start_position.rows();
+  const Index n_seeds = std::max<Index>(0, n - n_start);
+  n = n_start + n_seeds;
   MatX3d position(n, 3);
   Eigen::VectorXd radius(n);
+  position.topRows(n_start) = config.start_position;
+  radius.head(n_start) = config.start_radius;
+  std::optional<cooker::CellList> started;
+  if (n_start > 0) started.emplace(config.start_position, 2.0 * r_max);
+  const auto leaves_room = [&](const Vec3& p, double ri) {
+    if (!started) return true;
+    bool room = true;
+    started->for_each_near(p, [&](Index j) {
+      if (room && (p - config.start_position.row(j).transpose()).norm() <
+                      0.9 * (ri + config.start_radius[j]))
+        room = false;
+    });
+    return room;
+  };
   std::vector<Index> redraws(n, 0);
+  std::vector<std::uint8_t> placed_seed(n, 1);
 #pragma omp parallel for schedule(dynamic, 256) num_threads(cooker::threads_for(n, threads, 5000))
-  for (Index i = 0; i < n; ++i) {
-    cooker::Rng rng(config.seed, cooker::stream(cooker::Stream::seeding, i));
+  for (Index i = n_start; i < n; ++i) {
+    cooker::Rng rng(config.seed, cooker::stream(cooker::Stream::seeding, i - n_start));
     for (;;) {
       const double ri = law.sample(rng);
       bool placed = false;
@@ -216,13 +245,31 @@ CookResult cook(const Shell& shell, const CookConfig& config) {
               around.open(cl.triangle) ? cooker::Surroundings::open_clearance * ri : ri;
           if (!cl.found || !cl.inside || cl.distance < clearance) continue;
         }
+        if (!leaves_room(p, ri)) continue;
         position.row(i) = p.transpose();
         radius[i] = ri;
         placed = true;
       }
       if (placed) break;
-      if (++redraws[i] > 20) break;
+      if (++redraws[i] > 20) {
+        placed_seed[i] = 0;
+        break;
+      }
     }
+  }
+  // Where start spheres fill the shell a seed may find no room: it is left out.
+  if (n_start > 0 && std::find(placed_seed.begin(), placed_seed.end(), 0) != placed_seed.end()) {
+    Index k = 0;
+    for (Index i = 0; i < n; ++i)
+      if (placed_seed[i]) {
+        position.row(k) = position.row(i);
+        radius[k] = radius[i];
+        redraws[k++] = std::min<Index>(redraws[i], 20);
+      }
+    n = k;
+    position.conservativeResize(n, 3);
+    radius.conservativeResize(n);
+    redraws.resize(n);
   }
   const Index total_redraws = std::accumulate(redraws.begin(), redraws.end(), Index{0});
   if (std::any_of(redraws.begin(), redraws.end(), [](Index k) { return k > 20; }))

@@ -64,6 +64,12 @@ struct CookConfig {
   // the solver's extend events, so the new part interlocks with the old DEs at the junction
   // as the inside of a packing does. The volume behind open triangles takes no wall layer.
   cooker::Surroundings around;
+  // Movable spheres the packing starts from: the part of a neighbour's packing that lies
+  // in the shell, so that the two meet as inside one packing (the solver's on-demand
+  // template). They count towards the number of spheres, come first in the seeding, and
+  // seeds go only where they leave room (none closer than 0.9 (r_i + r_j) to one).
+  MatX3d start_position;        // (S, 3)
+  Eigen::VectorXd start_radius; // (S)
   int threads = 0; // > 0: exactly that many; ≤ 0: automatic, 1 for small loops and up to the
                    // cores idle at the start for large ones. Never changes the result.
   // Called now and then with a phase name ("grid", "seeding", "relaxation",

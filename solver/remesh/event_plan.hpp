@@ -19,6 +19,8 @@ namespace fdem {
 enum class Coalescence { extend, repack };
 // Where the DEs of a new or extending part come from (repack events always pack anew).
 enum class PartSource { packing_template, per_region };
+// How the packing template is made (packing_template.hpp).
+enum class TemplateMode { on_demand, whole };
 
 struct EventPlan {
   std::vector<Index> new_elements;  // the FE elements this event replaces

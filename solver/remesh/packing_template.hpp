@@ -10,20 +10,74 @@
 // up to one radius into its neighbours (a cut through a packing, not a wall layer): the
 // coupled layer is as dense as the bulk. The part's DEs get the density that gives them
 // the mass of its elements, as a packed part does.
+//
+// Made on demand (the default), the template is packed tile by tile: the elements are
+// grouped into tiles a few element sizes across, and a tile is packed the first time an
+// event needs DEs in it or in an element touching it, against the spheres of the tiles
+// packed before it (their shared faces open, so the new spheres nest into the old ones as
+// inside one packing), with the bonds across the seam by the same gap rule. Tiles no event
+// needs are never packed, so packing and memory follow the DE zone, not the body
+// (docs/remeshing.md, "A template made on demand").
 #include "cooker/cook.hpp"
+#include "cooker/shell_inside.hpp"
 #include "shared/io/packing.hpp"
 #include "shared/mesh/boundary_shell.hpp"
 #include "shared/mesh/volume_mesh.hpp"
 #include "solver/remesh/region_packing.hpp"
 
+#include <array>
+#include <cstdint>
 #include <functional>
+#include <limits>
+#include <optional>
 #include <span>
 #include <vector>
 
 namespace fdem {
 
+// Elements grouped by the cube of a grid of edge `size` that holds their centroid, each
+// group face-connected with a closed 2-manifold boundary (a group that is not, or that is
+// smaller than an eighth of a cube, is merged into the neighbour it shares most faces with,
+// until none is), numbered by their lowest element.
+struct TileLayout {
+  double size = 0.0;
+  std::vector<Index> tile_of;     // (E)
+  std::vector<Index> offset;      // (T+1) elements of tile t: members[offset[t]..offset[t+1])
+  std::vector<Index> members;     // ascending within each tile
+  std::vector<Index> node_offset; // (nodes+1) elements around node a: node_elements[..]
+  std::vector<Index> node_elements;
+
+  Index num_tiles() const { return offset.empty() ? 0 : static_cast<Index>(offset.size()) - 1; }
+  std::span<const Index> elements(Index t) const {
+    return std::span(members).subspan(
+        static_cast<std::size_t>(offset[static_cast<std::size_t>(t)]),
+        static_cast<std::size_t>(offset[static_cast<std::size_t>(t + 1)] -
+                                 offset[static_cast<std::size_t>(t)]));
+  }
+};
+
+// InputError for a size that is not positive and finite (or whole_mesh_tile: one tile).
+TileLayout make_tile_layout(const VolumeMesh& mesh, const FaceAdjacency& adjacency, double size);
+inline constexpr double whole_mesh_tile = std::numeric_limits<double>::max();
+// A body of at most this many spheres is one tile: one packing of it costs about a second,
+// and a tile of it would be too small a sample to set the bond gap factor by (the coupled
+// bar's DE reference, six DEs across, scattered by ±10 % in stiffness over three seeds).
+inline constexpr double whole_template_spheres = 30000;
+// A tile's automatic size holds at most about this many spheres (one tile costs seconds).
+inline constexpr double tile_spheres_at_most = 200000;
+// whole_mesh_tile for a body of at most whole_template_spheres at the configuration's
+// volume fraction; else three element sizes (the cube root of the median element volume),
+// no less than 12 mean radii so that a tile has a bulk, and no more than holds
+// tile_spheres_at_most.
+double automatic_tile_size(const VolumeMesh& mesh, const CookConfig& cook);
+
+// Volumes at the depths below the body's boundary of boundary_depth_bins (mean radii; the
+// last entry: the bulk below the deepest).
+inline constexpr std::array<double, 4> boundary_depth_bins{1.0, 2.0, 3.0, 4.0};
+using DepthVolumes = std::array<double, boundary_depth_bins.size() + 1>;
+
 struct PackingTemplate {
-  Packing packing;                    // of the whole mesh (its bonds by the cook's rule)
+  Packing packing;                    // the spheres packed so far (bonds by the cook's rule)
   double gap_factor = 0.0;            // ε of its bonds (the cooker's quality figure)
   double seconds = 0.0;               // packing time
   std::vector<Index> element;         // (N) the element holding each centre
@@ -32,6 +86,26 @@ struct PackingTemplate {
   std::vector<Index> bond_offset;     // (N+1) bonds of DE p: bond_list[offset[p]..], ascending
   std::vector<Index> bond_list;       // bond ids into packing.pairs
 
+  // Made on demand: the tiles, those packed (in the order packed), and how they are packed
+  // (each with a seed from `cook.seed` and its index; every bond with the gap factor above,
+  // the first tile's automatic one unless it was fixed).
+  TileLayout tiles;
+  std::vector<Index> tile_order;
+  std::vector<std::uint8_t> tile_packed; // (T)
+  CookConfig cook;
+  int margin_rings = 1; // element rings around a tile packed with it
+  // ε is set by this tile (when not given), packed before any other: the one whose volume
+  // lies at the depths below the body's boundary most as the body's does.
+  Index probe_tile = -1;
+  std::vector<DepthVolumes> depth_volumes; // per element (with the probe)
+  // Spheres a tile's margin left in elements not packed yet (the latest margin's in each
+  // element): the tile packed there next starts from them, so the two meet as inside one
+  // packing.
+  MatX3d margin_position;
+  Eigen::VectorXd margin_radius;
+  std::vector<Index> margin_element;
+
+  bool on_demand() const { return tiles.num_tiles() > 0; }
   Index size() const { return packing.num_particles(); }
   // The DE bond b (one of p's) joins p to.
   Index other_end(Index b, Index p) const {
@@ -44,6 +118,41 @@ struct PackingTemplate {
 // errors pass through.
 PackingTemplate make_packing_template(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                                       const CookConfig& cook);
+
+// A template made on demand, with no tile packed yet. gap_factor: the ε of every bond
+// (none: estimated_gap from the probe tile, for the configuration's coordination).
+PackingTemplate make_tiled_template(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+                                    const CookConfig& cook, double tile_size,
+                                    std::optional<double> gap_factor);
+
+// Packs, in ascending order, the tiles not packed yet that hold one of `elements` or an
+// element sharing a node with one (so the cut's rule for DEs bonded across it sees every
+// bond), each against the spheres of the packed tiles it touches. Returns the tiles packed;
+// none for a template of the whole mesh. The cooker's errors pass through (the template is
+// then as before the call).
+std::vector<Index> pack_tiles_for(PackingTemplate& t, const VolumeMesh& mesh,
+                                  const FaceAdjacency& adjacency, std::span<const Index> elements);
+// The bond gap factor of an on-demand template, set by one tile so that the body would
+// reach the mean coordination one packing of it reaches (the automatic ε: the target over
+// all its spheres). The `counted` spheres of x (the sample) give the coordination at each
+// depth below the body's boundary (`boundary`) and their number per volume there
+// (`sample_volume`: the sample's volume at each depth); the body's volume at each depth
+// (`body_volume`) weights them. InputError when it would need ε > max_auto_gap_factor.
+double estimated_gap(const MatX3d& x, const Eigen::VectorXd& radius, std::span<const Index> counted,
+                     const cooker::ShellQuery& boundary, double radius_mean,
+                     const DepthVolumes& sample_volume, const DepthVolumes& body_volume,
+                     double coordination);
+// Each element's volume at those depths, from points drawn in it (about 50,000 over the
+// body, at least 8 per element); their sum over a set of elements.
+std::vector<DepthVolumes> element_depth_volumes(const VolumeMesh& mesh,
+                                                const cooker::ShellQuery& boundary,
+                                                double radius_mean, std::uint64_t seed);
+DepthVolumes depth_volumes_of(const std::vector<DepthVolumes>& per_element,
+                              std::span<const Index> elements);
+
+// Packs one tile (which must not be packed yet).
+void pack_tile(PackingTemplate& t, const VolumeMesh& mesh, const FaceAdjacency& adjacency,
+               Index tile);
 
 // The part of the template inside `elements` as a packed region: its DEs (template ids in
 // `ids`, ascending), the template bonds between them, on_boundary for the DEs whose centre

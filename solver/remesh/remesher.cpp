@@ -68,6 +68,21 @@ CookConfig Remesher::cook_config(std::uint64_t seed) const {
 }
 
 void Remesher::make_template(CoupledModel& model) {
+  if (s_.template_on_demand) {
+    const CookConfig cook = cook_config(s_.packing.seed);
+    const double size = s_.template_tile_size > 0.0 ? s_.template_tile_size
+                                                    : automatic_tile_size(model.fe().mesh, cook);
+    // The bond rule of one packing of the whole mesh: the first tile's automatic ε.
+    template_ = make_tiled_template(model.fe().mesh, model.adjacency(), cook, size, std::nullopt);
+    model.use_template_elements(template_->element);
+    if (size == whole_mesh_tile)
+      log::info("packing template on demand: one tile, the whole mesh (at most ",
+                whole_template_spheres, " DEs)");
+    else
+      log::info("packing template on demand: ", template_->tiles.num_tiles(), " tiles of ", size,
+                " m");
+    return;
+  }
   try {
     // The case's seed, not the event counter: a resumed run makes the same template.
     template_ =
@@ -85,6 +100,16 @@ void Remesher::make_template(CoupledModel& model) {
 Filling Remesher::fill(CoupledModel& model, const EventPlan& plan, const DeSet& old, bool initial) {
   if (plan.from_template) {
     if (!template_) make_template(model);
+    const double before = template_->seconds;
+    const std::vector<Index> tiles =
+        pack_tiles_for(*template_, model.fe().mesh, model.adjacency(), plan.pack_elements);
+    if (!tiles.empty()) {
+      model.use_template_elements(template_->element);
+      log::info("packing template: ", tiles.size(), " tiles packed in ",
+                template_->seconds - before, " s (", template_->tile_order.size(), " of ",
+                template_->tiles.num_tiles(), ", ", template_->size(), " DEs, ",
+                template_->packing.num_bonds(), " bonds)");
+    }
     return fill_from_template(*template_, model.fe().mesh, model.adjacency(), plan,
                               s_.packing.fe_density, model.fe_state().element_active, initial);
   }
@@ -289,10 +314,30 @@ void Remesher::save_state(StateArchive& a) const {
   a.put_index(p + "num_events", num_events_);
   a.put(p + "event_times", std::span<const double>(event_times_));
   a.put_scalar(p + "worst_energy_jump", worst_energy_jump_);
+  if (template_ && template_->on_demand())
+    a.put(p + "template_tiles", std::span<const std::int64_t>(template_->tile_order));
 }
 
-void Remesher::restore_state(const StateArchive& a) {
+void Remesher::restore_state(const StateArchive& a, CoupledModel& model) {
   const std::string p = "sim/";
+  if (template_ && template_->on_demand()) {
+    const std::vector<std::int64_t> tiles = a.integers(p + "template_tiles");
+    // Those the case's initial region needed are packed already, first.
+    const std::size_t made = template_->tile_order.size();
+    if (tiles.size() < made ||
+        !std::equal(template_->tile_order.begin(), template_->tile_order.end(), tiles.begin()))
+      throw_input("checkpoint: its template tiles do not begin with the ", made,
+                  " this case packs at the start (the checkpoint is from another case or "
+                  "version)");
+    for (const std::int64_t u : std::span(tiles).subspan(made)) {
+      if (u < 0 || u >= template_->tiles.num_tiles() ||
+          template_->tile_packed[static_cast<std::size_t>(u)])
+        throw_input("checkpoint: template tile ", u, " of ", template_->tiles.num_tiles(),
+                    " (the checkpoint is from another case or version)");
+      pack_tile(*template_, model.fe().mesh, model.adjacency(), static_cast<Index>(u));
+    }
+    model.use_template_elements(template_->element);
+  }
   next_region_ = a.index(p + "next_region");
   pack_seed_ = static_cast<std::uint64_t>(a.index(p + "pack_seed"));
   bond_gap_factor_ = a.scalar(p + "bond_gap_factor");

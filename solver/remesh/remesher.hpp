@@ -47,6 +47,10 @@ struct PackingSettings {
 struct RemeshSettings {
   Coalescence coalescence = Coalescence::extend;
   PartSource source = PartSource::packing_template;
+  // The template packed tile by tile where events need it (else the whole mesh at once),
+  // in tiles of this edge (0: automatic_tile_size).
+  bool template_on_demand = true;
+  double template_tile_size = 0.0;
   int grow_layers = 0;
   Index max_events = 1000;
   bool compatibility_correction = true;
@@ -60,9 +64,10 @@ public:
   // region, if any, is made by the remesher).
   Remesher(RemeshSettings settings, std::optional<SubstitutionCriterion> criterion);
 
-  // One packing of the whole mesh (with PartSource::packing_template), made before the run
-  // so a body too large to pack whole is refused before any output is written; made at the
-  // first event otherwise. InputError when the mesh cannot be packed whole.
+  // The packing template (with PartSource::packing_template), made before the run: on
+  // demand, its tiles (nothing packed yet); else one packing of the whole mesh, so a body
+  // too large to pack whole is refused before any output is written. InputError when the
+  // mesh cannot be packed whole.
   void make_template(CoupledModel& model);
   const PackingTemplate* packing_template() const { return template_ ? &*template_ : nullptr; }
 
@@ -79,8 +84,13 @@ public:
   const std::vector<double>& event_times() const { return event_times_; }
   double worst_energy_jump() const { return worst_energy_jump_; }
 
+  // Template spheres packed so far.
+  Index template_des_packed() const { return template_ ? template_->size() : 0; }
+
   void save_state(StateArchive& archive) const;
-  void restore_state(const StateArchive& archive);
+  // Packs the template's tiles again in the order saved (bitwise the same spheres), and
+  // points the model at them; before the model restores its DEs.
+  void restore_state(const StateArchive& archive, CoupledModel& model);
 
 private:
   // The plan's region (one face-connected part or several pieces) as events.

@@ -133,9 +133,19 @@ void RemeshSection::declare(Section<RemeshSection>& s) {
   s.choice("packing", &RemeshSection::packing,
            {{"template", PartSource::packing_template}, {"per_region", PartSource::per_region}},
            "where the DEs of a new or extending part come from (repack events always pack "
-           "anew): template (cut from one packing of the whole mesh made at the first event, "
-           "so parts meet as inside one packing and junction beams are its bonds) or "
-           "per_region (the cooker packs each part, an extension against the old DEs)");
+           "anew): template (cut from one packing, so parts meet as inside one packing and "
+           "junction beams are its bonds) or per_region (the cooker packs each part, an "
+           "extension against the old DEs)");
+  s.choice("template", &RemeshSection::template_mode,
+           {{"on_demand", TemplateMode::on_demand}, {"whole", TemplateMode::whole}},
+           "with packing template: on_demand (packed tile by tile where events first need "
+           "DEs, each tile against the tiles packed before it and continuing the packing its "
+           "neighbours' margins began, so tiles no event needs are never packed; a body of at "
+           "most 30,000 DEs, or one that starts all DE, is one tile) or whole (the whole mesh "
+           "packed at once before the run)");
+  s.real("template_tile_size", &RemeshSection::template_tile_size, Range::non_negative(),
+         "m, edge of the on-demand template's tiles (0: automatic, three element sizes and at "
+         "least 12 mean DE radii, or one tile for a body of at most 30,000 DEs)");
   s.boolean("compatibility_correction", &RemeshSection::compatibility_correction,
             "sec. 5.3: move the new interface DEs where the coupling expects them");
   s.boolean("relax_new_des", &RemeshSection::relax_new_des,

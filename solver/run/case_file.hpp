@@ -101,6 +101,8 @@ struct RemeshSection {
   std::int64_t grow_layers = 0;
   Coalescence coalescence = Coalescence::extend;
   PartSource packing = PartSource::packing_template;
+  TemplateMode template_mode = TemplateMode::on_demand;
+  double template_tile_size = 0.0; // m; 0: automatic
   bool compatibility_correction = true;
   bool relax_new_des = true;
   std::int64_t relax_depth = 4; // beam hops of old DEs relaxed with an extension's junction

@@ -295,6 +295,10 @@ std::unique_ptr<Remesher> make_remesher(const CaseFile& c,
   const RemeshSection& r = c.remesh;
   s.coalescence = r.coalescence;
   s.source = r.packing;
+  // A body that starts all DE needs every tile at once: one packing of it is cheaper.
+  s.template_on_demand =
+      r.template_mode == TemplateMode::on_demand && c.de.initial_region != InitialRegion::all;
+  s.template_tile_size = r.template_tile_size;
   s.grow_layers = static_cast<int>(r.grow_layers);
   s.max_events = r.max_events;
   s.compatibility_correction = r.compatibility_correction;

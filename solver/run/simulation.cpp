@@ -76,8 +76,8 @@ void Simulation::save_state(StateArchive& a) const {
 }
 
 void Simulation::restore_state(const StateArchive& a) {
+  remesher_->restore_state(a, *model_);
   model_->restore_state(a);
-  remesher_->restore_state(a);
 }
 
 } // namespace fdem

@@ -618,6 +618,7 @@ TEST(KalthoffCase, FirstSubstitutionAtTheTipAfterTheWaveArrives) {
 // with the way out named, not at the first event in the middle of a run.
 TEST(RemeshEvent, TemplateTooLargeToPackIsRefusedAtTheStart) {
   CaseFile c = block_case(Coalescence::extend);
+  c.remesh.template_mode = TemplateMode::whole;
   c.de.radius_mean = 2e-5; // ~10⁹ spheres in the block
   try {
     Simulation sim(c, fs::path(FDEM_DATA_DIR));
@@ -626,5 +627,22 @@ TEST(RemeshEvent, TemplateTooLargeToPackIsRefusedAtTheStart) {
     const std::string what = e.what();
     EXPECT_NE(what.find("remesh.packing template"), std::string::npos) << what;
     EXPECT_NE(what.find("per_region"), std::string::npos) << what;
+  }
+}
+
+// Made on demand, the template is refused at the start when one of its tiles alone is too
+// large to pack (elements far larger than the DEs), and not when the body is.
+TEST(RemeshEvent, TemplateTileTooLargeToPackIsRefusedAtTheStart) {
+  CaseFile c = block_case(Coalescence::extend);
+  c.de.radius_mean = 2e-5; // ~10⁹ spheres in the block, ~10⁷ in one 10 mm element
+  EXPECT_NO_THROW(Simulation(c, fs::path(FDEM_DATA_DIR)));
+  c.de.radius_mean = 4e-6; // ~10⁹ in one element
+  try {
+    Simulation sim(c, fs::path(FDEM_DATA_DIR));
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("tile"), std::string::npos) << what;
+    EXPECT_NE(what.find("radius"), std::string::npos) << what;
   }
 }
