@@ -24,7 +24,8 @@ of the same binary on the same input and say nothing of the results:
   summary.json  the object `wall_time_s` (total, packing, coupling setup, time loop,
                 snapshots, checkpoints) and `threads` (how many OpenMP threads the run
                 used: the solver's results do not depend on it, and the number is a
-                choice of the run, not a result).
+                choice of the run, not a result), and `memory_peak_bytes` (the process's
+                peak resident memory, which varies with the allocator from run to run).
 `version` in summary.json and in results.h5 is the project's version number (CMake's
 PROJECT_VERSION, e.g. "0.1.0"), with no git hash in it, so it is compared like any
 other string: a difference there means the two binaries were built from sources that
@@ -73,7 +74,7 @@ EXCLUDED_H5_VALUES = frozenset(
         "/events/seconds_factorisation",
     }
 )
-EXCLUDED_SUMMARY_KEYS = frozenset({"wall_time_s", "threads"})
+EXCLUDED_SUMMARY_KEYS = frozenset({"wall_time_s", "threads", "memory_peak_bytes"})
 
 
 class BadInput(Exception):

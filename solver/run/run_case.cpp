@@ -14,6 +14,8 @@
 
 #include <omp.h>
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -344,6 +346,13 @@ void TimeLoop::run() {
   loop_seconds_ = loop.seconds();
 }
 
+// The process's peak resident memory so far.
+double peak_memory_bytes() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return 1024.0 * static_cast<double>(ru.ru_maxrss); // kB on Linux
+}
+
 RunSummary TimeLoop::finish(Index n_fe_initial, int threads, const ScopedTimer& wall) {
   RunSummary out;
   out.steps = ls_.steps;
@@ -373,6 +382,8 @@ RunSummary TimeLoop::finish(Index n_fe_initial, int threads, const ScopedTimer& 
                 {"dt", out.dt},
                 {"dt_fe", sim_.dt_fe()},
                 {"dt_de", sim_.dt_de()},
+                {"template_des_packed", static_cast<double>(sim_.template_des_packed())},
+                {"memory_peak_bytes", peak_memory_bytes()},
                 {"threads", static_cast<double>(threads)},
                 {"seed", static_cast<double>(cf_.de.seed)}};
   sm.arrays.emplace_back("substitution_times", sim_.event_times());

@@ -63,6 +63,7 @@ public:
   HistoryRow history_row() const { return history_row_of(*model_, condition_names_, probes_); }
 
   double pack_seconds() const { return remesher_->pack_seconds(); }
+  Index template_des_packed() const { return remesher_->template_des_packed(); }
   double coupling_seconds() const { return model_->coupling_seconds(); }
   Index num_events() const { return remesher_->num_events(); }
   const std::vector<double>& event_times() const { return remesher_->event_times(); }

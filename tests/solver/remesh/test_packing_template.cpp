@@ -222,3 +222,165 @@ TEST(PackingTemplate, BadPartsAreInputErrors) {
   EXPECT_THROW(cut_from_template(b.t, b.mesh, b.adjacency, std::vector<Index>{0}, 0.0, "p", ids),
                InputError);
 }
+
+// ---- The template made on demand (make_tiled_template, pack_tile) ----
+
+namespace {
+
+// A bar of 3 mm H8 cells, 36 x 12 x 12 mm, in tiles of 12 mm (three cubes along x), with
+// spheres of 0.5 mm ± 25 %.
+struct TiledBar {
+  VolumeMesh mesh;
+  FaceAdjacency adjacency;
+  CookConfig cook;
+};
+
+TiledBar tiled_bar(std::uint64_t seed = 3) {
+  TiledBar b;
+  b.mesh = make_box(Vec3(0, 0, 0), Vec3(0.036, 0.012, 0.012), {12, 4, 4}, ElementType::H8);
+  b.adjacency = build_face_adjacency(b.mesh);
+  b.cook.radii.mean = 0.5e-3;
+  b.cook.radii.spread = 0.25;
+  b.cook.seed = seed;
+  return b;
+}
+
+// Coordination, by the distance of the centre to the nearest seam (x = 12 and 24 mm), of
+// the spheres at least 3 radii below the bar's faces.
+struct SeamStats {
+  double z_seam = 0, z_bulk = 0; // within 1 r of a seam; at least 4 r from both
+  Index n_seam = 0, n_bulk = 0;
+  double worst_overlap = 0;                 // over every pair, / the smaller radius
+  Index across_seam = 0, across_inside = 0; // bonds across x = 12 mm and x = 6, 18, 30 mm / 3
+};
+
+SeamStats seam_stats(const PackingTemplate& t) {
+  const Index n = t.size();
+  const double r = 0.5e-3;
+  std::vector<Index> degree(static_cast<std::size_t>(n), 0);
+  for (Index b = 0; b < t.packing.pairs.rows(); ++b)
+    for (int s = 0; s < 2; ++s) ++degree[static_cast<std::size_t>(t.packing.pairs(b, s))];
+  SeamStats s;
+  for (Index p = 0; p < n; ++p) {
+    const Vec3 x = t.packing.position.row(p).transpose();
+    const double wall =
+        std::min({x.x(), 0.036 - x.x(), x.y(), 0.012 - x.y(), x.z(), 0.012 - x.z()});
+    if (wall < 3 * r) continue;
+    const double seam = std::min(std::abs(x.x() - 0.012), std::abs(x.x() - 0.024));
+    if (seam < r) {
+      s.z_seam += static_cast<double>(degree[static_cast<std::size_t>(p)]);
+      ++s.n_seam;
+    } else if (seam >= 4 * r && wall >= 4 * r) {
+      s.z_bulk += static_cast<double>(degree[static_cast<std::size_t>(p)]);
+      ++s.n_bulk;
+    }
+    for (Index q = p + 1; q < n; ++q) {
+      const double d = (t.packing.position.row(q) - t.packing.position.row(p)).norm();
+      const double ri = t.packing.radius[p], rj = t.packing.radius[q];
+      s.worst_overlap = std::max(s.worst_overlap, (ri + rj - d) / std::min(ri, rj));
+    }
+  }
+  s.z_seam /= static_cast<double>(s.n_seam);
+  s.z_bulk /= static_cast<double>(s.n_bulk);
+  const auto crossing = [&](double plane) {
+    Index k = 0;
+    for (Index b = 0; b < t.packing.pairs.rows(); ++b) {
+      const double a = t.packing.position(t.packing.pairs(b, 0), 0);
+      const double c = t.packing.position(t.packing.pairs(b, 1), 0);
+      k += (a - plane) * (c - plane) < 0.0;
+    }
+    return k;
+  };
+  s.across_seam = crossing(0.012) + crossing(0.024);
+  s.across_inside = crossing(0.006) + crossing(0.018) + crossing(0.030);
+  return s;
+}
+
+} // namespace
+
+// Every element lies in one tile, each tile is face-connected with a closed 2-manifold
+// boundary, and the tiles of a box are its cubes; a body of few spheres is one tile.
+TEST(TiledTemplate, TilesPartitionTheMeshIntoPackableCubes) {
+  const TiledBar b = tiled_bar();
+  const TileLayout l = make_tile_layout(b.mesh, b.adjacency, 0.012);
+  ASSERT_EQ(l.num_tiles(), 3);
+  std::vector<int> seen(static_cast<std::size_t>(b.mesh.num_elements()), 0);
+  for (Index u = 0; u < l.num_tiles(); ++u) {
+    EXPECT_EQ(l.elements(u).size(), 64u); // 4 x 4 x 4 cells
+    EXPECT_TRUE(extract_boundary_shell(b.mesh, b.adjacency, l.elements(u)).manifold());
+    for (const Index e : l.elements(u)) {
+      ++seen[static_cast<std::size_t>(e)];
+      EXPECT_EQ(l.tile_of[static_cast<std::size_t>(e)], u);
+    }
+  }
+  EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int k) { return k == 1; }));
+  EXPECT_EQ(automatic_tile_size(b.mesh, b.cook), whole_mesh_tile); // ~9,000 spheres
+  EXPECT_THROW(make_tile_layout(b.mesh, b.adjacency, -1.0), InputError);
+}
+
+// Packed tile by tile (the middle one first, as events would ask), the template is one
+// packing across its seams: no pair overlaps by more than the cooker's 1 % of r anywhere,
+// the spheres at a seam are as coordinated as the bulk (within 0.3), and as many bonds
+// cross a seam as cross a plane inside a tile.
+TEST(TiledTemplate, TilesPackedAgainstTheirNeighboursMeetAsInsideOnePacking) {
+  const TiledBar b = tiled_bar();
+  PackingTemplate t = make_tiled_template(b.mesh, b.adjacency, b.cook, 0.012, std::nullopt);
+  ASSERT_EQ(t.tiles.num_tiles(), 3);
+  for (const Index u : {1, 0, 2}) pack_tile(t, b.mesh, b.adjacency, u);
+  const SeamStats s = seam_stats(t);
+  std::printf("seam: Z %.3f (%lld spheres), bulk %.3f (%lld); bonds across the seams %lld, "
+              "across planes inside %lld per 3 over 2; worst overlap %.4f r; ε %.4f\n",
+              s.z_seam, static_cast<long long>(s.n_seam), s.z_bulk,
+              static_cast<long long>(s.n_bulk), static_cast<long long>(s.across_seam),
+              static_cast<long long>(s.across_inside), s.worst_overlap, t.gap_factor);
+  EXPECT_LE(s.worst_overlap, 0.01 + 1e-9);
+  EXPECT_GT(s.n_seam, 100);
+  EXPECT_GT(s.n_bulk, 100);
+  EXPECT_LT(std::abs(s.z_seam - s.z_bulk), 0.3);
+  EXPECT_GT(static_cast<double>(s.across_seam) / 2.0,
+            0.9 * static_cast<double>(s.across_inside) / 3.0);
+  // Every sphere is filed under the element holding its centre, in a packed tile.
+  for (Index p = 0; p < t.size(); ++p)
+    EXPECT_TRUE(t.tile_packed[static_cast<std::size_t>(
+        t.tiles.tile_of[static_cast<std::size_t>(t.element[static_cast<std::size_t>(p)])])]);
+}
+
+// The tiles packed again in the order saved are bitwise the spheres and bonds they were
+// (what a checkpoint keeps of the template), and the gap factor does not depend on which
+// tile an event needed first: the probe tile sets it.
+TEST(TiledTemplate, TilesPackedAgainInTheirOrderAreBitwiseTheSame) {
+  const TiledBar b = tiled_bar();
+  PackingTemplate first = make_tiled_template(b.mesh, b.adjacency, b.cook, 0.012, std::nullopt);
+  const std::vector<Index> left = elements_below_x(b.mesh, 0.003, true);
+  const std::vector<Index> right = elements_below_x(b.mesh, 0.033, false);
+  pack_tiles_for(first, b.mesh, b.adjacency, left);
+  pack_tiles_for(first, b.mesh, b.adjacency, right);
+  pack_tiles_for(first, b.mesh, b.adjacency, elements_below_x(b.mesh, 0.02, true));
+  ASSERT_EQ(first.tile_order.size(), 3u);
+  EXPECT_EQ(first.tile_order.front(), first.probe_tile);
+  PackingTemplate again = make_tiled_template(b.mesh, b.adjacency, b.cook, 0.012, std::nullopt);
+  for (const Index u : first.tile_order) pack_tile(again, b.mesh, b.adjacency, u);
+  EXPECT_EQ(again.packing.position, first.packing.position);
+  EXPECT_EQ(again.packing.radius, first.packing.radius);
+  EXPECT_EQ(again.packing.pairs, first.packing.pairs);
+  EXPECT_EQ(again.element, first.element);
+  EXPECT_EQ(again.gap_factor, first.gap_factor);
+
+  PackingTemplate other = make_tiled_template(b.mesh, b.adjacency, b.cook, 0.012, std::nullopt);
+  pack_tiles_for(other, b.mesh, b.adjacency, right);
+  EXPECT_EQ(other.gap_factor, first.gap_factor);
+}
+
+// A body packed as one tile is bitwise the template of the whole mesh.
+TEST(TiledTemplate, OneTileIsTheWholeMeshPacking) {
+  const TiledBar b = tiled_bar();
+  PackingTemplate one =
+      make_tiled_template(b.mesh, b.adjacency, b.cook, whole_mesh_tile, std::nullopt);
+  ASSERT_EQ(one.tiles.num_tiles(), 1);
+  pack_tiles_for(one, b.mesh, b.adjacency, std::vector<Index>{5});
+  const PackingTemplate whole = make_packing_template(b.mesh, b.adjacency, b.cook);
+  EXPECT_EQ(one.packing.position, whole.packing.position);
+  EXPECT_EQ(one.packing.pairs, whole.packing.pairs);
+  EXPECT_EQ(one.element, whole.element);
+  EXPECT_EQ(one.gap_factor, whole.gap_factor);
+}

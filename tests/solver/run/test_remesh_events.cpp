@@ -646,3 +646,53 @@ TEST(RemeshEvent, TemplateTileTooLargeToPackIsRefusedAtTheStart) {
     EXPECT_NE(what.find("radius"), std::string::npos) << what;
   }
 }
+
+// Made on demand in tiles of 2 x 2 x 2 elements, the template serves the events as one
+// packing would: after both halves of the block are substituted the model's beams are
+// exactly the template's bonds (those across the tiles' seams included), and a state saved
+// after the events restores bitwise (the tiles are packed again in the order saved).
+TEST(RemeshEvent, TiledTemplateServesEventsAsOnePackingAndRestoresBitwise) {
+  CaseFile c = pulled_block();
+  c.remesh.template_tile_size = 0.02;
+  Simulation sim(c, fs::path(FDEM_DATA_DIR));
+  double dt = lower_half_substituted(sim, 50);
+  const PackingTemplate* t = sim.packing_template();
+  ASSERT_NE(t, nullptr);
+  ASSERT_GT(t->tiles.num_tiles(), 4);
+  const std::size_t tiles_after_one = t->tile_order.size();
+  EXPECT_LT(tiles_after_one, static_cast<std::size_t>(t->tiles.num_tiles()));
+  sim.substitute_now(elements_in(sim, 0.04, 0.08), dt);
+  EXPECT_EQ(t->tile_order.size(), static_cast<std::size_t>(t->tiles.num_tiles()));
+  const std::vector<Index>& ids = sim.de_template_ids();
+  ASSERT_EQ(static_cast<Index>(ids.size()), t->size());
+  std::set<std::pair<Index, Index>> model, packing;
+  const MatX2i& pairs = sim.de()->beams().pairs;
+  for (Index b = 0; b < pairs.rows(); ++b) {
+    const Index i = ids[static_cast<std::size_t>(pairs(b, 0))];
+    const Index j = ids[static_cast<std::size_t>(pairs(b, 1))];
+    model.insert({std::min(i, j), std::max(i, j)});
+  }
+  for (Index b = 0; b < t->packing.num_bonds(); ++b)
+    packing.insert({t->packing.pairs(b, 0), t->packing.pairs(b, 1)});
+  EXPECT_EQ(model, packing);
+
+  dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 10; ++k) sim.step(dt);
+  StateArchive saved;
+  sim.save_state(saved);
+  Simulation copy(c, fs::path(FDEM_DATA_DIR));
+  copy.restore_state(saved);
+  ASSERT_NE(copy.packing_template(), nullptr);
+  EXPECT_EQ(copy.packing_template()->packing.position, t->packing.position);
+  EXPECT_EQ(copy.packing_template()->packing.pairs, t->packing.pairs);
+  for (int k = 0; k < 50; ++k) {
+    sim.step(dt);
+    copy.step(dt);
+  }
+  EXPECT_EQ(sim.de()->particles().position, copy.de()->particles().position);
+  StateArchive a, b;
+  sim.save_state(a);
+  copy.save_state(b);
+  EXPECT_TRUE(a.differences(b).empty()) << a.differences(b).front();
+}
