@@ -271,16 +271,97 @@ PackingTemplate make_packing_template(const VolumeMesh& mesh, const FaceAdjacenc
   return t;
 }
 
+namespace {
+
+// Face-connected groups of the elements with one label: a group id per element.
+Index face_connected_groups(const FaceAdjacency& adjacency, const std::vector<Index>& label,
+                            std::vector<Index>& group) {
+  const Index ne = static_cast<Index>(label.size());
+  group.assign(static_cast<std::size_t>(ne), -1);
+  Index ng = 0;
+  for (Index seed = 0; seed < ne; ++seed) {
+    if (group[static_cast<std::size_t>(seed)] >= 0) continue;
+    std::vector<Index> stack{seed};
+    group[static_cast<std::size_t>(seed)] = ng;
+    while (!stack.empty()) {
+      const Index e = stack.back();
+      stack.pop_back();
+      for (int f = 0; f < adjacency.faces_per_element; ++f) {
+        const Index nb = adjacency.across(e, f);
+        if (nb >= 0 && group[static_cast<std::size_t>(nb)] < 0 &&
+            label[static_cast<std::size_t>(nb)] == label[static_cast<std::size_t>(e)]) {
+          group[static_cast<std::size_t>(nb)] = ng;
+          stack.push_back(nb);
+        }
+      }
+    }
+    ++ng;
+  }
+  return ng;
+}
+
+std::vector<std::vector<Index>> members_of(const std::vector<Index>& tile, Index nt) {
+  std::vector<std::vector<Index>> m(static_cast<std::size_t>(nt));
+  for (std::size_t e = 0; e < tile.size(); ++e)
+    m[static_cast<std::size_t>(tile[e])].push_back(static_cast<Index>(e));
+  return m;
+}
+
+// The tile across e's faces it shares most faces with (the lowest on a tie), or -1.
+Index best_neighbour_tile(const FaceAdjacency& adjacency, const std::vector<Index>& tile,
+                          std::span<const Index> elements, Index own) {
+  std::map<Index, Index> shared;
+  for (const Index e : elements)
+    for (int f = 0; f < adjacency.faces_per_element; ++f)
+      if (const Index nb = adjacency.across(e, f);
+          nb >= 0 && tile[static_cast<std::size_t>(nb)] != own)
+        ++shared[tile[static_cast<std::size_t>(nb)]];
+  Index best = -1;
+  for (const auto& [u, count] : shared)
+    if (best < 0 || count > shared[best]) best = u;
+  return best;
+}
+
+// Moves the elements at the places where a tile's boundary is not a 2-manifold (elements of
+// one tile touching along an edge or at a corner only, common where a cube cuts a T4 mesh)
+// to the neighbour tile they share most faces with; a few rounds mend nearly all.
+void mend_nonmanifold_tiles(const VolumeMesh& mesh, const FaceAdjacency& adjacency, TileLayout& l,
+                            Index nt) {
+  std::vector<Index>& tile = l.tile_of;
+  for (int round = 0; round < 8; ++round) {
+    bool moved = false;
+    const std::vector<std::vector<Index>> members = members_of(tile, nt);
+    for (Index t = 0; t < nt; ++t) {
+      const auto& mt = members[static_cast<std::size_t>(t)];
+      if (mt.empty()) continue;
+      const BoundaryShell b = extract_boundary_shell(mesh, adjacency, mt);
+      for (const Index node : b.nonmanifold_nodes)
+        for (Index q = l.node_offset[static_cast<std::size_t>(node)];
+             q < l.node_offset[static_cast<std::size_t>(node + 1)]; ++q) {
+          const Index e = l.node_elements[static_cast<std::size_t>(q)];
+          if (tile[static_cast<std::size_t>(e)] != t) continue;
+          const Index u = best_neighbour_tile(adjacency, tile, std::span(&e, 1), t);
+          if (u < 0) continue;
+          tile[static_cast<std::size_t>(e)] = u;
+          moved = true;
+        }
+    }
+    if (!moved) break;
+  }
+}
+
+} // namespace
+
 TileLayout make_tile_layout(const VolumeMesh& mesh, const FaceAdjacency& adjacency, double size) {
   if (!(size > 0.0) || !std::isfinite(size))
     throw_input("remesh.template_tile_size: ", size, " m (allowed: > 0, or 0 for automatic)");
   const Index ne = mesh.num_elements();
   TileLayout l;
   l.size = size;
+  index_nodes(l, mesh);
   if (size == whole_mesh_tile) { // one tile
     l.tile_of.assign(static_cast<std::size_t>(ne), 0);
     number_tiles(l);
-    index_nodes(l, mesh);
     return l;
   }
   const Vec3 lo = mesh.nodes.colwise().minCoeff().transpose();
@@ -294,36 +375,19 @@ TileLayout make_tile_layout(const VolumeMesh& mesh, const FaceAdjacency& adjacen
     cube[static_cast<std::size_t>(e)] =
         cube_id.emplace(key, static_cast<Index>(cube_id.size())).first->second;
   }
-  // Face-connected groups within each cube.
   std::vector<Index>& tile = l.tile_of;
-  tile.assign(static_cast<std::size_t>(ne), -1);
-  Index nt = 0;
-  for (Index seed = 0; seed < ne; ++seed) {
-    if (tile[static_cast<std::size_t>(seed)] >= 0) continue;
-    std::vector<Index> stack{seed};
-    tile[static_cast<std::size_t>(seed)] = nt;
-    while (!stack.empty()) {
-      const Index e = stack.back();
-      stack.pop_back();
-      for (int f = 0; f < adjacency.faces_per_element; ++f) {
-        const Index nb = adjacency.across(e, f);
-        if (nb >= 0 && tile[static_cast<std::size_t>(nb)] < 0 &&
-            cube[static_cast<std::size_t>(nb)] == cube[static_cast<std::size_t>(e)]) {
-          tile[static_cast<std::size_t>(nb)] = nt;
-          stack.push_back(nb);
-        }
-      }
-    }
-    ++nt;
-  }
-  // Groups too small to hold a bulk, or whose boundary the cooker cannot fill, join the
-  // neighbour they share most faces with (the lowest such on a tie), until none is left.
-  std::vector<std::vector<Index>> members(static_cast<std::size_t>(nt));
+  tile = cube;
+  mend_nonmanifold_tiles(mesh, adjacency, l, static_cast<Index>(cube_id.size()));
+  std::vector<Index> group;
+  Index nt = face_connected_groups(adjacency, tile, group);
+  tile = group;
+  // Groups too small to hold a bulk join the neighbour they share most faces with, until
+  // none is left. (A tile's boundary need not be a 2-manifold: the region it is packed in,
+  // with its margin, is made one, pack_tile.)
+  std::vector<std::vector<Index>> members = members_of(tile, nt);
   std::vector<double> volume(static_cast<std::size_t>(nt), 0.0);
-  for (Index e = 0; e < ne; ++e) {
-    members[static_cast<std::size_t>(tile[static_cast<std::size_t>(e)])].push_back(e);
+  for (Index e = 0; e < ne; ++e)
     volume[static_cast<std::size_t>(tile[static_cast<std::size_t>(e)])] += element_volume(mesh, e);
-  }
   const double min_volume = size * size * size / 4.0;
   std::vector<std::uint8_t> good(static_cast<std::size_t>(nt), 0);
   for (bool changed = true; changed;) {
@@ -331,21 +395,12 @@ TileLayout make_tile_layout(const VolumeMesh& mesh, const FaceAdjacency& adjacen
     for (Index t = 0; t < nt; ++t) {
       auto& mt = members[static_cast<std::size_t>(t)];
       if (mt.empty() || good[static_cast<std::size_t>(t)]) continue;
-      if (volume[static_cast<std::size_t>(t)] >= min_volume &&
-          extract_boundary_shell(mesh, adjacency, mt).manifold()) {
+      if (volume[static_cast<std::size_t>(t)] >= min_volume) {
         good[static_cast<std::size_t>(t)] = 1;
         continue;
       }
-      std::map<Index, Index> shared;
-      for (const Index e : mt)
-        for (int f = 0; f < adjacency.faces_per_element; ++f)
-          if (const Index nb = adjacency.across(e, f);
-              nb >= 0 && tile[static_cast<std::size_t>(nb)] != t)
-            ++shared[tile[static_cast<std::size_t>(nb)]];
-      if (shared.empty()) continue; // a component of the mesh alone
-      Index best = shared.begin()->first;
-      for (const auto& [u, count] : shared)
-        if (count > shared[best]) best = u;
+      const Index best = best_neighbour_tile(adjacency, tile, mt, t);
+      if (best < 0) continue; // a component of the mesh alone
       auto& mb = members[static_cast<std::size_t>(best)];
       for (const Index e : mt) tile[static_cast<std::size_t>(e)] = best;
       mb.insert(mb.end(), mt.begin(), mt.end());
@@ -357,8 +412,6 @@ TileLayout make_tile_layout(const VolumeMesh& mesh, const FaceAdjacency& adjacen
     }
   }
   number_tiles(l);
-
-  index_nodes(l, mesh);
   return l;
 }
 
@@ -367,12 +420,15 @@ double automatic_tile_size(const VolumeMesh& mesh, const CookConfig& cook) {
   double total = 0.0;
   for (Index e = 0; e < mesh.num_elements(); ++e)
     total += v[static_cast<std::size_t>(e)] = element_volume(mesh, e);
-  if (cook.volume_fraction * total / cook.radii.mean_volume() <= whole_template_spheres)
+  if (mesh.type == ElementType::T4 ||
+      cook.volume_fraction * total / cook.radii.mean_volume() <= whole_template_spheres)
     return whole_mesh_tile;
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  const double most =
-      std::cbrt(tile_spheres_at_most * cook.radii.mean_volume() / cook.volume_fraction);
-  return std::min(std::max(3.0 * std::cbrt(v[v.size() / 2]), 12.0 * cook.radii.mean), most);
+  const auto edge_for = [&](double spheres) {
+    return std::cbrt(spheres * cook.radii.mean_volume() / cook.volume_fraction);
+  };
+  return std::min(std::max(3.0 * std::cbrt(v[v.size() / 2]), edge_for(tile_spheres_at_least)),
+                  edge_for(tile_spheres_at_most));
 }
 
 PackingTemplate make_tiled_template(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
@@ -722,14 +778,37 @@ void pack_tile(PackingTemplate& t, const VolumeMesh& mesh, const FaceAdjacency& 
                 " (allowed: one not packed yet)");
   std::vector<Index> region = tile_region(t, mesh, tile);
   BoundaryShell boundary = extract_boundary_shell(mesh, adjacency, region);
-  if (!boundary.manifold()) { // a margin that touches itself only along an edge: none
-    const std::span<const Index> elements = t.tiles.elements(tile);
-    region.assign(elements.begin(), elements.end());
+  // Where the region touches itself only along an edge or at a corner, the elements not
+  // packed yet around that node join it (the margin takes them).
+  for (int round = 0; round < 4 && !boundary.manifold(); ++round) {
+    for (const Index node : boundary.nonmanifold_nodes)
+      for (Index q = t.tiles.node_offset[static_cast<std::size_t>(node)];
+           q < t.tiles.node_offset[static_cast<std::size_t>(node + 1)]; ++q)
+        if (const Index m = t.tiles.node_elements[static_cast<std::size_t>(q)]; !packed_at(t, m))
+          region.push_back(m);
+    std::sort(region.begin(), region.end());
+    region.erase(std::unique(region.begin(), region.end()), region.end());
+    boundary = extract_boundary_shell(mesh, adjacency, region);
+  }
+  // A pinch the packed tiles close in: the margin's elements at it leave the region.
+  for (int round = 0; round < 8 && !boundary.manifold(); ++round) {
+    std::vector<std::uint8_t> drop(static_cast<std::size_t>(mesh.num_elements()), 0);
+    for (const Index node : boundary.nonmanifold_nodes)
+      for (Index q = t.tiles.node_offset[static_cast<std::size_t>(node)];
+           q < t.tiles.node_offset[static_cast<std::size_t>(node + 1)]; ++q)
+        if (const Index m = t.tiles.node_elements[static_cast<std::size_t>(q)];
+            t.tiles.tile_of[static_cast<std::size_t>(m)] != tile)
+          drop[static_cast<std::size_t>(m)] = 1;
+    std::erase_if(region, [&](Index e) { return drop[static_cast<std::size_t>(e)] != 0; });
     boundary = extract_boundary_shell(mesh, adjacency, region);
   }
   if (!boundary.manifold())
-    throw_input("packing template, tile ", tile, ": its boundary is not a 2-manifold near node ",
-                boundary.nonmanifold_nodes.front());
+    throw_input("packing template, tile ", tile,
+                ": the region it is packed in touches itself "
+                "only along an edge or at a corner near node ",
+                boundary.nonmanifold_nodes.front(),
+                ", where the packed tiles leave no element to mend it (allowed: set "
+                "remesh.template_tile_size larger, or remesh.template whole)");
   std::vector<std::uint8_t> in_region(static_cast<std::size_t>(mesh.num_elements()), 0);
   for (const Index e : region) in_region[static_cast<std::size_t>(e)] = 1;
   const std::vector<Index> fixed = fixed_near(t, mesh, region);

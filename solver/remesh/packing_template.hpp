@@ -63,12 +63,17 @@ inline constexpr double whole_mesh_tile = std::numeric_limits<double>::max();
 // and a tile of it would be too small a sample to set the bond gap factor by (the coupled
 // bar's DE reference, six DEs across, scattered by ±10 % in stiffness over three seeds).
 inline constexpr double whole_template_spheres = 30000;
-// A tile's automatic size holds at most about this many spheres (one tile costs seconds).
+// A tile's automatic size holds at least and at most about these many spheres: a tile of
+// a few hundred, in a T4 mesh, was as jagged as its elements and its packing against the
+// tiles around it took seconds to relax; one of 200,000 costs seconds by itself.
+inline constexpr double tile_spheres_at_least = 4000;
 inline constexpr double tile_spheres_at_most = 200000;
 // whole_mesh_tile for a body of at most whole_template_spheres at the configuration's
-// volume fraction; else three element sizes (the cube root of the median element volume),
-// no less than 12 mean radii so that a tile has a bulk, and no more than holds
-// tile_spheres_at_most.
+// volume fraction, and for a T4 mesh (its tiles are as jagged as its elements: on the
+// Charpy bar a tile took 31 s to relax against its neighbours, and one region stayed
+// pinched at an edge between packed tiles, docs/remeshing.md); else three element sizes
+// (the cube root of the median element volume), within the sizes that hold
+// tile_spheres_at_least and tile_spheres_at_most.
 double automatic_tile_size(const VolumeMesh& mesh, const CookConfig& cook);
 
 // Volumes at the depths below the body's boundary of boundary_depth_bins (mean radii; the

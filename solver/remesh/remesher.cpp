@@ -76,8 +76,9 @@ void Remesher::make_template(CoupledModel& model) {
     template_ = make_tiled_template(model.fe().mesh, model.adjacency(), cook, size, std::nullopt);
     model.use_template_elements(template_->element);
     if (size == whole_mesh_tile)
-      log::info("packing template on demand: one tile, the whole mesh (at most ",
-                whole_template_spheres, " DEs)");
+      log::info("packing template on demand: one tile, the whole mesh (",
+                model.fe().mesh.type == ElementType::T4 ? "a T4 mesh" : "a small body",
+                "; remesh.template_tile_size sets tiles)");
     else
       log::info("packing template on demand: ", template_->tiles.num_tiles(), " tiles of ", size,
                 " m");
