@@ -3,8 +3,8 @@
 # "A template made on demand"), in one sitting, one run at a time, on 1 thread:
 #   - the Kalthoff plate at r = 0.3 mm over its first 25 us, both ways: packing seconds,
 #     peak memory, DEs at the end, largest energy jump, template spheres packed;
-#   - the shipped cases with a template (on demand): template spheres packed against the
-#     DEs the run holds at its end (DEs only grow in extend events).
+#   - the shipped cases with a template, as they run and in tiles: template spheres packed
+#     against the DEs the run holds at its end (DEs only grow in extend events).
 # Per run it prints the 1-minute load average before it, so a reader can tell the load.
 #
 # usage: bench/remesh/template_cost.sh OUT_DIR SOLVER [--quick]
@@ -49,9 +49,18 @@ for mode in whole on_demand; do
   row "03_kalthoff.yaml, r = 0.3 mm, 25 us, template $mode" "$dir" "$load"
 done
 [[ "$quick" == "--quick" ]] && exit 0
-for c in 03_kalthoff_16p5 02_notched_plate 04_charpy_t4 03_kalthoff; do
+# The shipped cases as they run (bodies of at most 150,000 DEs and T4 meshes are one tile),
+# then the Kalthoff plate and the notched plate in tiles (three element sizes: 15.3 mm and
+# 0.3 m), seeds 1 and 2 for Kalthoff.
+runs=("03_kalthoff_16p5" "02_notched_plate" "04_charpy_t4" "03_kalthoff"
+      "03_kalthoff_16p5 --set remesh.template_tile_size=0.0153"
+      "03_kalthoff_16p5 --set remesh.template_tile_size=0.0153 --set de.seed=2"
+      "02_notched_plate --set remesh.template_tile_size=0.3")
+for k in "${!runs[@]}"; do
+  read -r -a args <<<"${runs[$k]}"
+  c=${args[0]}
   load=$(cut -d' ' -f1 /proc/loadavg)
-  dir="$out/$c"
-  "$solver" run "data/cases/$c.yaml" -o "$dir" --threads 1 >"$dir.log" 2>&1
-  row "$c.yaml" "$dir" "$load"
+  dir="$out/run$k-$c"
+  "$solver" run "data/cases/$c.yaml" "${args[@]:1}" -o "$dir" --threads 1 >"$dir.log" 2>&1
+  row "${runs[$k]}" "$dir" "$load"
 done

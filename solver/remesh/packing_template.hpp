@@ -59,10 +59,12 @@ struct TileLayout {
 // InputError for a size that is not positive and finite (or whole_mesh_tile: one tile).
 TileLayout make_tile_layout(const VolumeMesh& mesh, const FaceAdjacency& adjacency, double size);
 inline constexpr double whole_mesh_tile = std::numeric_limits<double>::max();
-// A body of at most this many spheres is one tile: one packing of it costs about a second,
-// and a tile of it would be too small a sample to set the bond gap factor by (the coupled
-// bar's DE reference, six DEs across, scattered by ±10 % in stiffness over three seeds).
-inline constexpr double whole_template_spheres = 30000;
+// A body of at most this many spheres is one tile: one packing of it costs seconds. Made
+// of tiles, the Kalthoff plate (94,000 spheres) broke 13–21 % more beams than packed whole
+// (seeds 1 and 2, docs/remeshing.md), and a small body's tile is too small a sample for the
+// bond gap factor (the coupled bar's DE reference, six DEs across, scattered by ±10 % in
+// stiffness over three seeds).
+inline constexpr double whole_template_spheres = 150000;
 // A tile's automatic size holds at least and at most about these many spheres: a tile of
 // a few hundred, in a T4 mesh, was as jagged as its elements and its packing against the
 // tiles around it took seconds to relax; one of 200,000 costs seconds by itself.

@@ -77,7 +77,7 @@ void Remesher::make_template(CoupledModel& model) {
     model.use_template_elements(template_->element);
     if (size == whole_mesh_tile)
       log::info("packing template on demand: one tile, the whole mesh (",
-                model.fe().mesh.type == ElementType::T4 ? "a T4 mesh" : "a small body",
+                model.fe().mesh.type == ElementType::T4 ? "a T4 mesh" : "at most 150,000 DEs",
                 "; remesh.template_tile_size sets tiles)");
     else
       log::info("packing template on demand: ", template_->tiles.num_tiles(), " tiles of ", size,

@@ -141,11 +141,11 @@ void RemeshSection::declare(Section<RemeshSection>& s) {
            "with packing template: on_demand (packed tile by tile where events first need "
            "DEs, each tile against the tiles packed before it and continuing the packing its "
            "neighbours' margins began, so tiles no event needs are never packed; a body of at "
-           "most 30,000 DEs, a T4 mesh or a body that starts all DE is one tile) or whole (the "
+           "most 150,000 DEs, a T4 mesh or a body that starts all DE is one tile) or whole (the "
            "whole mesh packed at once before the run)");
   s.real("template_tile_size", &RemeshSection::template_tile_size, Range::non_negative(),
          "m, edge of the on-demand template's tiles (0: automatic, three element sizes within "
-         "4,000 to 200,000 DEs a tile, or one tile for a body of at most 30,000 DEs or a T4 "
+         "4,000 to 200,000 DEs a tile, or one tile for a body of at most 150,000 DEs or a T4 "
          "mesh)");
   s.boolean("compatibility_correction", &RemeshSection::compatibility_correction,
             "sec. 5.3: move the new interface DEs where the coupling expects them");
