@@ -614,20 +614,25 @@ TEST(KalthoffCase, FirstSubstitutionAtTheTipAfterTheWaveArrives) {
   }
 }
 
+// The message of the InputError setting up the case throws (empty: none).
+std::string setup_refusal(const CaseFile& c) {
+  try {
+    Simulation sim(c, fs::path(FDEM_DATA_DIR));
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return {};
+}
+
 // A body whose one packing would be absurdly large is refused when the case is set up,
 // with the way out named, not at the first event in the middle of a run.
 TEST(RemeshEvent, TemplateTooLargeToPackIsRefusedAtTheStart) {
   CaseFile c = block_case(Coalescence::extend);
   c.remesh.template_mode = TemplateMode::whole;
   c.de.radius_mean = 2e-5; // ~10⁹ spheres in the block
-  try {
-    Simulation sim(c, fs::path(FDEM_DATA_DIR));
-    FAIL() << "expected an InputError";
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("remesh.packing template"), std::string::npos) << what;
-    EXPECT_NE(what.find("per_region"), std::string::npos) << what;
-  }
+  const std::string what = setup_refusal(c);
+  EXPECT_NE(what.find("remesh.packing template"), std::string::npos) << what;
+  EXPECT_NE(what.find("per_region"), std::string::npos) << what;
 }
 
 // Made on demand, the template is refused at the start when one of its tiles alone is too
@@ -635,16 +640,11 @@ TEST(RemeshEvent, TemplateTooLargeToPackIsRefusedAtTheStart) {
 TEST(RemeshEvent, TemplateTileTooLargeToPackIsRefusedAtTheStart) {
   CaseFile c = block_case(Coalescence::extend);
   c.de.radius_mean = 2e-5; // ~10⁹ spheres in the block, ~10⁷ in one 10 mm element
-  EXPECT_NO_THROW(Simulation(c, fs::path(FDEM_DATA_DIR)));
+  EXPECT_EQ(setup_refusal(c), "");
   c.de.radius_mean = 4e-6; // ~10⁹ in one element
-  try {
-    Simulation sim(c, fs::path(FDEM_DATA_DIR));
-    FAIL() << "expected an InputError";
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("tile"), std::string::npos) << what;
-    EXPECT_NE(what.find("radius"), std::string::npos) << what;
-  }
+  const std::string what = setup_refusal(c);
+  EXPECT_NE(what.find("tile"), std::string::npos) << what;
+  EXPECT_NE(what.find("radius"), std::string::npos) << what;
 }
 
 // Made on demand in tiles of 2 x 2 x 2 elements, the template serves the events as one
