@@ -94,6 +94,7 @@ constexpr double margin_keep_radii = 2.5;
 // A left sphere that overlaps a packed one by more than this fraction of a radius is
 // stale (see tile_cook); the packings themselves leave at most 1 %.
 constexpr double stale_overlap = 0.05;
+constexpr int tile_max_sweeps = 3000;
 
 void index_nodes(TileLayout& l, const VolumeMesh& mesh) {
   const Index ne = mesh.num_elements();
@@ -578,6 +579,10 @@ CookConfig tile_cook(const PackingTemplate& t, const VolumeMesh& mesh, Index til
   CookConfig c = t.cook;
   c.seed = t.tiles.num_tiles() == 1 ? t.cook.seed : tile_seed(t.cook.seed, tile);
   c.quality_samples = 0; // the template's own measures are its bonds and ε
+  // A tile relaxes in a few hundred sweeps; one that jams (the largest overlap stuck at a
+  // few per cent of r) went on to the cooker's 20,000 before its jammed spheres were taken
+  // out (16 s for one Kalthoff tile at r = 0.3 mm): they are taken out sooner.
+  c.max_sweeps = std::min(c.max_sweeps, tile_max_sweeps);
   const Index nf = static_cast<Index>(fixed.size());
   c.around.fixed_position.resize(nf, 3);
   c.around.fixed_radius.resize(nf);
@@ -620,11 +625,43 @@ CookConfig tile_cook(const PackingTemplate& t, const VolumeMesh& mesh, Index til
     });
     return clear;
   };
-  std::vector<Index> start;
+  std::vector<Index> candidates;
   for (Index k = 0; k < static_cast<Index>(t.margin_element.size()); ++k)
     if (in_region[static_cast<std::size_t>(t.margin_element[static_cast<std::size_t>(k)])] &&
         clear_of_fixed(k))
-      start.push_back(k);
+      candidates.push_back(k);
+  // Margins of two packings meet at an element face, each dense on its side: where their
+  // spheres overlap by more than a few per cent, the later packing's stay (it was made
+  // against the tiles packed since the earlier one).
+  std::stable_sort(candidates.begin(), candidates.end(), [&](Index a, Index b) {
+    return t.margin_source[static_cast<std::size_t>(a)] >
+           t.margin_source[static_cast<std::size_t>(b)];
+  });
+  std::vector<Index> start;
+  if (!candidates.empty()) {
+    MatX3d x(static_cast<Index>(candidates.size()), 3);
+    for (std::size_t k = 0; k < candidates.size(); ++k)
+      x.row(static_cast<Index>(k)) = t.margin_position.row(candidates[k]);
+    const cooker::CellList cells(x, 2.0 * t.cook.radii.r_max());
+    std::vector<std::uint8_t> taken(candidates.size(), 0);
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      const Index a = candidates[k];
+      const double ra = t.margin_radius[a];
+      bool clear = true;
+      cells.for_each_near(x.row(static_cast<Index>(k)).transpose(), [&](Index j) {
+        if (!taken[static_cast<std::size_t>(j)]) return;
+        const Index b = candidates[static_cast<std::size_t>(j)];
+        const double rb = t.margin_radius[b];
+        if ((x.row(static_cast<Index>(k)) - x.row(j)).norm() <
+            ra + rb - stale_overlap * std::min(ra, rb))
+          clear = false;
+      });
+      if (!clear) continue;
+      taken[k] = 1;
+      start.push_back(a);
+    }
+    std::sort(start.begin(), start.end());
+  }
   c.start_position.resize(static_cast<Index>(start.size()), 3);
   c.start_radius.resize(static_cast<Index>(start.size()));
   for (std::size_t k = 0; k < start.size(); ++k) {
@@ -752,7 +789,8 @@ void append_tile(PackingTemplate& t, std::span<const Index> fixed, const CookCon
   const Index ns = static_cast<Index>(stay.size()), nl = static_cast<Index>(s.left.size());
   MatX3d mp(ns + nl, 3);
   Eigen::VectorXd mr(ns + nl);
-  std::vector<Index> me(static_cast<std::size_t>(ns + nl));
+  std::vector<Index> me(static_cast<std::size_t>(ns + nl)), ms(me.size());
+  const Index source = static_cast<Index>(t.tile_order.size()); // this packing's place
   for (Index k = 0; k < ns + nl; ++k) {
     const bool old = k < ns;
     const Index q =
@@ -762,10 +800,12 @@ void append_tile(PackingTemplate& t, std::span<const Index> fixed, const CookCon
     mr[k] = old ? t.margin_radius[q] : out.radius[q];
     me[static_cast<std::size_t>(k)] = old ? t.margin_element[static_cast<std::size_t>(q)]
                                           : s.where[static_cast<std::size_t>(q)].element;
+    ms[static_cast<std::size_t>(k)] = old ? t.margin_source[static_cast<std::size_t>(q)] : source;
   }
   t.margin_position.swap(mp);
   t.margin_radius.swap(mr);
   t.margin_element.swap(me);
+  t.margin_source.swap(ms);
 }
 
 } // namespace
@@ -819,6 +859,10 @@ void pack_tile(PackingTemplate& t, const VolumeMesh& mesh, const FaceAdjacency& 
   for (int attempt = 0;; ++attempt) {
     try {
       cooked = cook(boundary.shell, c);
+      log::info("packing template, tile ", tile, ": ", cooked.packing.num_particles(), " spheres (",
+                c.start_radius.size(), " from margins, ", c.around.fixed_radius.size(),
+                " fixed around) in ", cooked.relaxation.sweeps, " sweeps, ", cooked.seconds.total,
+                " s");
       break;
     } catch (const RuntimeError& e) {
       if (attempt == 2) throw;

@@ -111,6 +111,7 @@ struct PackingTemplate {
   MatX3d margin_position;
   Eigen::VectorXd margin_radius;
   std::vector<Index> margin_element;
+  std::vector<Index> margin_source; // the place in tile_order of the packing that left it
 
   bool on_demand() const { return tiles.num_tiles() > 0; }
   Index size() const { return packing.num_particles(); }
