@@ -94,7 +94,7 @@ constexpr double margin_keep_radii = 2.5;
 // A left sphere that overlaps a packed one by more than this fraction of a radius is
 // stale (see tile_cook); the packings themselves leave at most 1 %.
 constexpr double stale_overlap = 0.05;
-constexpr int tile_max_sweeps = 3000;
+constexpr int tile_max_sweeps = 1500;
 
 void index_nodes(TileLayout& l, const VolumeMesh& mesh) {
   const Index ne = mesh.num_elements();
@@ -581,7 +581,8 @@ CookConfig tile_cook(const PackingTemplate& t, const VolumeMesh& mesh, Index til
   c.quality_samples = 0; // the template's own measures are its bonds and ε
   // A tile relaxes in a few hundred sweeps; one that jams (the largest overlap stuck at a
   // few per cent of r) went on to the cooker's 20,000 before its jammed spheres were taken
-  // out (16 s for one Kalthoff tile at r = 0.3 mm): they are taken out sooner.
+  // out (16 s for one Kalthoff tile at r = 0.3 mm, seed 3; 3.6 s capped here): they are
+  // taken out sooner.
   c.max_sweeps = std::min(c.max_sweeps, tile_max_sweeps);
   const Index nf = static_cast<Index>(fixed.size());
   c.around.fixed_position.resize(nf, 3);
@@ -863,6 +864,8 @@ void pack_tile(PackingTemplate& t, const VolumeMesh& mesh, const FaceAdjacency& 
                 c.start_radius.size(), " from margins, ", c.around.fixed_radius.size(),
                 " fixed around) in ", cooked.relaxation.sweeps, " sweeps, ", cooked.seconds.total,
                 " s");
+      for (const std::string& w : cooked.warnings)
+        log::info("packing template, tile ", tile, ": ", w);
       break;
     } catch (const RuntimeError& e) {
       if (attempt == 2) throw;
