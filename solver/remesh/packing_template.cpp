@@ -583,7 +583,8 @@ CookConfig tile_cook(const PackingTemplate& t, const VolumeMesh& mesh, Index til
   // few per cent of r) went on to the cooker's 20,000 before its jammed spheres were taken
   // out (16 s for one Kalthoff tile at r = 0.3 mm, seed 3; 3.6 s capped here): they are
   // taken out sooner.
-  c.max_sweeps = std::min(c.max_sweeps, tile_max_sweeps);
+  // (One tile is the whole mesh, packed as the cooker packs it.)
+  if (t.tiles.num_tiles() > 1) c.max_sweeps = std::min(c.max_sweeps, tile_max_sweeps);
   const Index nf = static_cast<Index>(fixed.size());
   c.around.fixed_position.resize(nf, 3);
   c.around.fixed_radius.resize(nf);
