@@ -99,14 +99,7 @@ cooker::Surroundings junction_surroundings(const DeSet& old, const std::set<Inde
         (p.array() <= hi.array()).all())
       ids.push_back(q);
   }
-  cooker::Surroundings out;
-  out.fixed_position.resize(static_cast<Index>(ids.size()), 3);
-  out.fixed_radius.resize(static_cast<Index>(ids.size()));
-  for (std::size_t k = 0; k < ids.size(); ++k) {
-    out.fixed_position.row(static_cast<Index>(k)) = old.reference.row(ids[k]);
-    out.fixed_radius[static_cast<Index>(k)] = old.radius[ids[k]];
-  }
-  return out;
+  return fixed_spheres(old.reference, old.radius, ids);
 }
 
 } // namespace fdem

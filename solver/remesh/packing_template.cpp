@@ -586,12 +586,7 @@ CookConfig tile_cook(const PackingTemplate& t, const VolumeMesh& mesh, Index til
   // (One tile is the whole mesh, packed as the cooker packs it.)
   if (t.tiles.num_tiles() > 1) c.max_sweeps = std::min(c.max_sweeps, tile_max_sweeps);
   const Index nf = static_cast<Index>(fixed.size());
-  c.around.fixed_position.resize(nf, 3);
-  c.around.fixed_radius.resize(nf);
-  for (Index k = 0; k < nf; ++k) {
-    c.around.fixed_position.row(k) = t.packing.position.row(fixed[static_cast<std::size_t>(k)]);
-    c.around.fixed_radius[k] = t.packing.radius[fixed[static_cast<std::size_t>(k)]];
-  }
+  c.around = fixed_spheres(t.packing.position, t.packing.radius, fixed);
   const Index nt = boundary.shell.triangles.rows();
   // Open: the faces towards packed tiles, and the inner faces that touch one at a node or
   // an edge, where the packed spheres reach past the corner; walled there too, the new
@@ -664,12 +659,9 @@ CookConfig tile_cook(const PackingTemplate& t, const VolumeMesh& mesh, Index til
     }
     std::sort(start.begin(), start.end());
   }
-  c.start_position.resize(static_cast<Index>(start.size()), 3);
-  c.start_radius.resize(static_cast<Index>(start.size()));
-  for (std::size_t k = 0; k < start.size(); ++k) {
-    c.start_position.row(static_cast<Index>(k)) = t.margin_position.row(start[k]);
-    c.start_radius[static_cast<Index>(k)] = t.margin_radius[start[k]];
-  }
+  cooker::Surroundings started = fixed_spheres(t.margin_position, t.margin_radius, start);
+  c.start_position = std::move(started.fixed_position);
+  c.start_radius = std::move(started.fixed_radius);
   return c;
 }
 

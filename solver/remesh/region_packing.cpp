@@ -7,6 +7,18 @@
 
 namespace fdem {
 
+cooker::Surroundings fixed_spheres(const MatX3d& position, const Eigen::VectorXd& radius,
+                                   std::span<const Index> ids) {
+  cooker::Surroundings out;
+  out.fixed_position.resize(static_cast<Index>(ids.size()), 3);
+  out.fixed_radius.resize(static_cast<Index>(ids.size()));
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    out.fixed_position.row(static_cast<Index>(k)) = position.row(ids[k]);
+    out.fixed_radius[static_cast<Index>(k)] = radius[ids[k]];
+  }
+  return out;
+}
+
 PackedRegion pack_region(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                          std::span<const Index> elements, const CookConfig& cook_config,
                          double fe_density, const std::string& what,

@@ -29,6 +29,10 @@ struct PackedRegion {
 // Errors of the cooker (a region too thin for the particle size, ...) pass through.
 // open_across (optional): the boundary faces towards an element it holds are open to
 // cook.around's fixed spheres (an extend event's junction with the region it extends).
+// The spheres `ids` of (position, radius) as the fixed spheres of a packing.
+cooker::Surroundings fixed_spheres(const MatX3d& position, const Eigen::VectorXd& radius,
+                                   std::span<const Index> ids);
+
 PackedRegion pack_region(const VolumeMesh& mesh, const FaceAdjacency& adjacency,
                          std::span<const Index> elements, const CookConfig& cook, double fe_density,
                          const std::string& what,

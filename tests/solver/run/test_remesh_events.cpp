@@ -207,14 +207,10 @@ TEST(RemeshEvent, PerRegionExtendJunctionIsCrossedLikeThePackingsInside) {
 // of an extend event are one lattice: the model's beams are exactly the template's bonds
 // between the DEs it holds, and the junction is crossed by as many beams as the planes
 // inside.
-TEST(RemeshEvent, TemplateExtendPartsAreOnePacking) {
-  Simulation sim(block_case(Coalescence::extend), fs::path(FDEM_DATA_DIR));
-  ASSERT_GT(halves_substituted(sim).des_added, 100);
-  const PackingTemplate* t = sim.packing_template();
-  ASSERT_NE(t, nullptr);
-  // The whole block is DE now: every template DE once, every template bond once.
+// With every element DE: every template DE is a DE once, every template bond a beam once.
+void expect_beams_are_the_template_bonds(const Simulation& sim, const PackingTemplate& t) {
   const std::vector<Index>& ids = sim.de_template_ids();
-  ASSERT_EQ(static_cast<Index>(ids.size()), t->size());
+  ASSERT_EQ(static_cast<Index>(ids.size()), t.size());
   std::set<std::pair<Index, Index>> model, packing;
   const MatX2i& pairs = sim.de()->beams().pairs;
   for (Index b = 0; b < pairs.rows(); ++b) {
@@ -223,10 +219,18 @@ TEST(RemeshEvent, TemplateExtendPartsAreOnePacking) {
     ASSERT_GE(std::min(i, j), 0);
     model.insert({std::min(i, j), std::max(i, j)});
   }
-  for (Index b = 0; b < t->packing.num_bonds(); ++b)
-    packing.insert({t->packing.pairs(b, 0), t->packing.pairs(b, 1)});
+  for (Index b = 0; b < t.packing.num_bonds(); ++b)
+    packing.insert({t.packing.pairs(b, 0), t.packing.pairs(b, 1)});
   EXPECT_EQ(static_cast<Index>(model.size()), pairs.rows()); // no beam twice
   EXPECT_EQ(model, packing);
+}
+
+TEST(RemeshEvent, TemplateExtendPartsAreOnePacking) {
+  Simulation sim(block_case(Coalescence::extend), fs::path(FDEM_DATA_DIR));
+  ASSERT_GT(halves_substituted(sim).des_added, 100);
+  const PackingTemplate* t = sim.packing_template();
+  ASSERT_NE(t, nullptr);
+  expect_beams_are_the_template_bonds(sim, *t);
   const Crossings x = junction_crossings(*sim.de());
   EXPECT_GT(static_cast<double>(x.junction), 0.9 * x.inside());
 }
@@ -663,18 +667,7 @@ TEST(RemeshEvent, TiledTemplateServesEventsAsOnePackingAndRestoresBitwise) {
   EXPECT_LT(tiles_after_one, static_cast<std::size_t>(t->tiles.num_tiles()));
   sim.substitute_now(elements_in(sim, 0.04, 0.08), dt);
   EXPECT_EQ(t->tile_order.size(), static_cast<std::size_t>(t->tiles.num_tiles()));
-  const std::vector<Index>& ids = sim.de_template_ids();
-  ASSERT_EQ(static_cast<Index>(ids.size()), t->size());
-  std::set<std::pair<Index, Index>> model, packing;
-  const MatX2i& pairs = sim.de()->beams().pairs;
-  for (Index b = 0; b < pairs.rows(); ++b) {
-    const Index i = ids[static_cast<std::size_t>(pairs(b, 0))];
-    const Index j = ids[static_cast<std::size_t>(pairs(b, 1))];
-    model.insert({std::min(i, j), std::max(i, j)});
-  }
-  for (Index b = 0; b < t->packing.num_bonds(); ++b)
-    packing.insert({t->packing.pairs(b, 0), t->packing.pairs(b, 1)});
-  EXPECT_EQ(model, packing);
+  expect_beams_are_the_template_bonds(sim, *t);
 
   dt = sim.stable_step();
   sim.start(dt);
