@@ -2,7 +2,7 @@
 // like against the bulk (docs/remeshing.md, "A template made on demand").
 //
 //   bench_template_seams CASE.yaml [--set key=value ...] [--tile SIZE] [--whole]
-//                        [--order ascending|shuffled]
+//                        [--order ascending|shuffled] [--ring]
 //
 // Packs the case's mesh as the solver's template: tile by tile, every tile in the order
 // given (ascending, or shuffled with the case's seed, as events arriving elsewhere would),
@@ -11,7 +11,10 @@
 // tiles), it reports the count, the mean coordination, the largest relative overlap and the
 // mean nearest-neighbour distance / (r_i + r_j); and the bonds that cross a face per unit
 // face area, for seam faces and for the faces between elements of one tile. A seam like
-// the bulk shows the same numbers in every band. Wall-clock numbers depend on the load.
+// the bulk shows the same numbers in every band. It also gives the mean coordination the
+// same spheres would have at other gap factors, and the gap factor each tile would set as
+// the probe (estimated_gap over its spheres; with --ring, over those of the elements
+// around it too, as its margin would hold). Wall-clock numbers depend on the load.
 
 #include "cooker/cell_list.hpp"
 #include "cooker/cook.hpp"
@@ -70,7 +73,7 @@ double face_area(const VolumeMesh& mesh, Index e, int f) {
 int run(int argc, char** argv) {
   if (argc < 2)
     throw_input("usage: bench_template_seams CASE.yaml [--set k=v] [--tile SIZE] "
-                "[--whole] [--order ascending|shuffled]");
+                "[--whole] [--order ascending|shuffled] [--ring]");
   const std::filesystem::path case_file = argv[1];
   std::vector<std::string> overrides;
   double tile = 0.0;
