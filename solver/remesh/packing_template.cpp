@@ -63,6 +63,21 @@ void index_template(PackingTemplate& t, Index num_elements) {
   }
 }
 
+// Files every sphere of t.packing, a packing of all `elements` (the whole mesh), under the
+// element holding its centre: every centre lies inside the shell, so inside (or, to
+// round-off, on) an element.
+void file_whole_packing(PackingTemplate& t, const VolumeMesh& mesh,
+                        std::span<const Index> elements) {
+  const ElementLocator locator(mesh, elements);
+  const Index n = t.size();
+  t.element.resize(static_cast<std::size_t>(n));
+#pragma omp parallel for schedule(dynamic, 256)
+  for (Index p = 0; p < n; ++p)
+    t.element[static_cast<std::size_t>(p)] =
+        locator.locate(t.packing.position.row(p).transpose()).element;
+  index_template(t, mesh.num_elements());
+}
+
 Vec3 centroid(const VolumeMesh& mesh, Index e) {
   Vec3 c = Vec3::Zero();
   for (Index a = 0; a < mesh.elements.cols(); ++a)
@@ -257,17 +272,8 @@ PackingTemplate make_packing_template(const VolumeMesh& mesh, const FaceAdjacenc
   PackingTemplate t;
   t.packing = std::move(r.packing);
   t.gap_factor = r.quality.gap_factor;
-  const Index n = t.packing.num_particles();
 
-  // Every centre lies inside the shell, so inside (or, to round-off, on) an element.
-  const ElementLocator locator(mesh, all);
-  t.element.resize(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(dynamic, 256)
-  for (Index p = 0; p < n; ++p)
-    t.element[static_cast<std::size_t>(p)] =
-        locator.locate(t.packing.position.row(p).transpose()).element;
-
-  index_template(t, mesh.num_elements());
+  file_whole_packing(t, mesh, all);
   t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return t;
 }
@@ -871,17 +877,11 @@ void pack_tile(PackingTemplate& t, const VolumeMesh& mesh, const FaceAdjacency& 
   if (t.tiles.num_tiles() == 1 && !c.bond_gap_factor) {
     // One tile: the whole mesh in one packing, its bonds by the cooker's automatic ε.
     t.packing = std::move(cooked.packing);
-    const ElementLocator locator(mesh, region);
-    t.element.resize(static_cast<std::size_t>(t.size()));
-#pragma omp parallel for schedule(dynamic, 256)
-    for (Index p = 0; p < t.size(); ++p)
-      t.element[static_cast<std::size_t>(p)] =
-          locator.locate(t.packing.position.row(p).transpose()).element;
+    file_whole_packing(t, mesh, region);
     t.gap_factor = cooked.quality.gap_factor;
     t.cook.bond_gap_factor = t.gap_factor;
     t.tile_packed[0] = 1;
     t.tile_order.push_back(0);
-    index_template(t, mesh.num_elements());
     t.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return;
   }
