@@ -1,6 +1,7 @@
 #include "shared/config/parameters.hpp"
 
 #include "shared/util/error.hpp"
+#include "shared/util/input_file.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -602,6 +603,7 @@ void fill_defaults(const SectionSpec& spec, void* obj) {
 }
 
 std::string read_case_file(const std::filesystem::path& file) {
+  require_regular_file(file, "case file");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw_input(file.string(), ": cannot open the case file");
   std::ostringstream text;

@@ -11,6 +11,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <span>
 #include <string_view>
 
 namespace fdem {
@@ -24,7 +25,25 @@ std::filesystem::path temporary_path_for(const std::filesystem::path& target);
 void write_atomically(const std::filesystem::path& target,
                       const std::function<void(const std::filesystem::path& tmp)>& write);
 
+// A text file written in place (a temporary's writer); RuntimeError with the reason
+// (errno) when the file system refuses it.
+void write_text_file(const std::filesystem::path& file, std::string_view text);
+
 // Text files (XDMF, JSON) through write_atomically.
 void write_text_atomically(const std::filesystem::path& target, std::string_view text);
+
+// Files that belong together (results.h5 with its .xdmf and summary.json): every
+// temporary is written and synced first, and only when all are complete are they renamed
+// over their targets, in the order given. A writer that throws (a full disk) leaves every
+// target as it was and no temporary behind.
+struct AtomicWrite {
+  std::filesystem::path target;
+  std::function<void(const std::filesystem::path& tmp)> write;
+};
+void write_atomically_together(std::span<const AtomicWrite> files);
+
+// Removes the temporaries of `target` (<file>.tmp-<pid>) left by processes that no longer
+// run (killed mid-write); those of live processes are theirs. Returns how many it removed.
+int remove_stale_temporaries(const std::filesystem::path& target);
 
 } // namespace fdem

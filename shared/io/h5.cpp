@@ -2,14 +2,23 @@
 
 #include "shared/io/h5_heap_check.hpp"
 #include "shared/util/error.hpp"
+#include "shared/util/input_file.hpp"
+#include "shared/util/main_guard.hpp"
 
 #include <H5Cpp.h>
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <optional>
 #include <system_error>
+#include <utility>
 
 namespace fdem::h5 {
 
@@ -55,16 +64,45 @@ std::string to_string(const std::vector<Index>& dims) {
 
 namespace {
 
-// Our messages replace HDF5's multi-line error-stack dump.
-void init_library() {
-  static std::once_flag once;
-  std::call_once(once, [] { H5::Exception::dontPrint(); });
-}
-
 herr_t innermost_error(unsigned n, const H5E_error2_t* err, void* client) {
   auto* out = static_cast<std::string*>(client);
   if (n == 0 && err->desc != nullptr) *out = err->desc;
   return 0;
+}
+
+// The innermost message of the last failed HDF5 call of this thread. The C++ API clears
+// the error stack before it throws, so HDF5's automatic error handler (called while the
+// stack is still there) keeps it; that is where a full disk's errno is.
+thread_local std::string captured_error;
+
+herr_t capture_error(hid_t stack, void*) {
+  captured_error.clear();
+  H5Ewalk2(stack, H5E_WALK_UPWARD, innermost_error, &captured_error);
+  return 0;
+}
+
+// Our messages replace HDF5's multi-line error-stack dump.
+void init_library() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    H5::Exception::dontPrint();
+    H5Eset_auto2(H5E_DEFAULT, capture_error, nullptr);
+  });
+}
+
+// The low-level drivers' messages carry the system's reason in the middle of a long line
+// ("file write failed: time = ..., errno = 28, error message = 'No space left on
+// device', buf = ..."): that reason is what a user needs.
+std::string condensed(const std::string& message) {
+  const std::string key = "error message = '";
+  const std::size_t at = message.find(key);
+  if (at == std::string::npos) return message;
+  const std::size_t end = message.find('\'', at + key.size());
+  std::string out = message.substr(0, message.find(':'));
+  out += ": " + message.substr(at + key.size(), end == std::string::npos ? end : end - at - key.size());
+  if (const std::size_t e = message.find("errno = "); e != std::string::npos)
+    out += " (errno " + message.substr(e + 8, message.find(',', e) - e - 8) + ")";
+  return out;
 }
 
 // The most specific message on HDF5's error stack (where the failure was
@@ -73,14 +111,16 @@ herr_t innermost_error(unsigned n, const H5E_error2_t* err, void* client) {
 std::string stack_detail() {
   std::string inner;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_error, &inner);
-  return inner.empty() ? "no detail from HDF5" : inner;
+  if (inner.empty()) inner = std::exchange(captured_error, {});
+  return inner.empty() ? "no detail from HDF5" : condensed(inner);
 }
 
 std::string detail(const H5::Exception& e) {
   std::string inner;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_error, &inner);
+  if (inner.empty()) inner = std::exchange(captured_error, {});
   if (inner.empty()) inner = e.getDetailMsg();
-  return inner;
+  return condensed(inner);
 }
 
 const H5::PredType& memory_type(Kind k) {
@@ -161,11 +201,74 @@ struct File::Impl {
   fs::path path;
   std::string name; // as the user gave it, for messages
   H5::H5File file;
+  // A write failed (a full disk, a file-size limit): HDF5 1.10's metadata cache is then in
+  // a state that H5Fclose may crash on, so the file is never closed; its handle stays
+  // open until the process ends and the caller removes the file.
+  bool broken = false;
+  void mark_broken() {
+    broken = true;
+    keep_from_exit_handlers();
+  }
+
+  // HDF5 1.10 does not survive a write refused by the file system (a full disk, a quota, a
+  // file-size limit): H5Fclose, H5Ocopy and its exit handler may crash. So the blocks a
+  // write will need are reserved first, without changing the file's size
+  // (FALLOC_FL_KEEP_SIZE), over [0, end of allocated space + `bytes`): that also backs
+  // the holes where HDF5 has allocated metadata it has not yet written. Refused, this is
+  // an ordinary error and the file stays sound; HDF5 then never meets the refusal. File
+  // systems without fallocate keep HDF5's own behaviour.
+  void reserve(std::uint64_t bytes) {
+    if (broken || reserve_unsupported) return;
+    constexpr std::uint64_t margin = 256 * 1024; // object headers, B-tree nodes, heaps
+    haddr_t eoa = 0;
+    void* handle = nullptr;
+    if (H5Fget_eoa(file.getId(), &eoa) < 0 ||
+        H5Fget_vfd_handle(file.getId(), H5P_DEFAULT, &handle) < 0 || handle == nullptr) {
+      reserve_unsupported = true;
+      return;
+    }
+    const int fd = *static_cast<int*>(handle);
+    const auto length = static_cast<off_t>(eoa + bytes + margin);
+    // A reservation that keeps the size is not held to the file-size limit; writes are.
+    if (rlimit lim{}; ::getrlimit(RLIMIT_FSIZE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY &&
+        static_cast<std::uint64_t>(length) > lim.rlim_cur)
+      throw_runtime(name, ": the next write would take the file to about ", length,
+                    " bytes, past the file-size limit of ", lim.rlim_cur,
+                    " bytes (ulimit -f): ", std::strerror(EFBIG), " (errno ", EFBIG, ")");
+    if (::fallocate(fd, FALLOC_FL_KEEP_SIZE, 0, length) == 0) {
+      reserved_end = std::max(reserved_end, length);
+      return;
+    }
+    const int err = errno;
+    if (err == EOPNOTSUPP || err == ENOSYS) {
+      reserve_unsupported = true;
+      return;
+    }
+    throw_runtime(name, ": cannot reserve ", bytes + margin, " bytes for the next write: ",
+                  std::strerror(err), " (errno ", err, ")");
+  }
+  bool reserve_unsupported = false;
+  off_t reserved_end = 0;
+
+  // After closing: the reserved blocks beyond the file's end are given back.
+  void release_reservation() {
+    if (reserved_end == 0) return;
+    const int fd = ::open(path.c_str(), O_WRONLY);
+    if (fd < 0) return;
+    struct stat st {};
+    // A truncation that shrinks the file frees every block past its new end (a punched
+    // hole past the end is a no-op on ext4): up by a byte (sparse), then back.
+    if (::fstat(fd, &st) == 0 && st.st_size < reserved_end && ::ftruncate(fd, st.st_size + 1) == 0)
+      (void)::ftruncate(fd, st.st_size);
+    ::close(fd);
+    reserved_end = 0;
+  }
 
   [[noreturn]] void fail_read(const std::string& what, const H5::Exception& e) const {
     throw InputError(cat(name, ": cannot read ", what, ": ", detail(e)));
   }
-  [[noreturn]] void fail_write(const std::string& what, const H5::Exception& e) const {
+  [[noreturn]] void fail_write(const std::string& what, const H5::Exception& e) {
+    mark_broken();
     throw RuntimeError(cat(name, ": cannot write ", what, ": ", detail(e)));
   }
 
@@ -259,7 +362,9 @@ struct File::Impl {
 
   // Replaces an existing attribute of that name.
   H5::Attribute new_attribute(const std::string& object, const std::string& attr,
-                              const H5::DataType& type, const H5::DataSpace& space) {
+                              const H5::DataType& type, const H5::DataSpace& space,
+                              std::uint64_t bytes = 0) {
+    reserve(bytes);
     auto o = open_object(object);
     if (o->attrExists(attr)) o->removeAttr(attr);
     return o->createAttribute(attr, type, space);
@@ -272,8 +377,22 @@ File& File::operator=(File&&) noexcept = default;
 
 File::~File() {
   if (!impl_) return;
+  // A flush that fails (the disk filled up since the last write) marks the file broken
+  // before H5Fclose could meet the same failure.
+  if (!impl_->broken) {
+    try {
+      impl_->file.flush(H5F_SCOPE_LOCAL);
+    } catch (...) {
+      impl_->mark_broken();
+    }
+  }
+  if (impl_->broken) {
+    (void)impl_.release(); // see Impl::broken: the handle is left to the operating system
+    return;
+  }
   try {
     impl_->file.close();
+    impl_->release_reservation();
   } catch (...) {
     // Destructors must not throw; close() reports errors for callers who care.
   }
@@ -282,10 +401,7 @@ File::~File() {
 File File::open_read(const fs::path& file) {
   init_library();
   const std::string name = file.string();
-  std::error_code ec;
-  const fs::file_status st = fs::status(file, ec);
-  if (!fs::exists(st)) throw_input(name, ": no such file");
-  if (!fs::is_regular_file(st)) throw_input(name, ": not a regular file");
+  require_regular_file(file, "HDF5 file");
   bool is_hdf5 = false;
   try {
     is_hdf5 = H5::H5File::isHdf5(name);
@@ -344,9 +460,13 @@ const fs::path& File::path() const {
 }
 
 void File::close() {
+  if (impl_->broken) throw_runtime(impl_->name, ": cannot close: an earlier write failed");
   try {
+    impl_->file.flush(H5F_SCOPE_LOCAL); // see ~File
     impl_->file.close();
+    impl_->release_reservation();
   } catch (const H5::Exception& e) {
+    impl_->mark_broken();
     throw RuntimeError(cat(impl_->name, ": cannot close: ", detail(e)));
   }
 }
@@ -391,13 +511,17 @@ void File::create_group(const std::string& group) {
   // would give the parents default (time-stamped) properties.
   const std::size_t slash = g.rfind('/');
   if (slash > 0) create_group(g.substr(0, slash));
+  impl_->reserve(0);
   hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
   hid_t id = H5I_INVALID_HID;
   if (gcpl >= 0 && H5Pset_obj_track_times(gcpl, false) >= 0)
     id = H5Gcreate2(impl_->file.getId(), g.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
   const std::string why = id < 0 ? stack_detail() : std::string();
   if (gcpl >= 0) H5Pclose(gcpl);
-  if (id < 0) throw_runtime(impl_->name, ": cannot write group ", g, ": ", why);
+  if (id < 0) {
+    impl_->mark_broken();
+    throw_runtime(impl_->name, ": cannot write group ", g, ": ", why);
+  }
   H5Gclose(id);
 }
 
@@ -413,20 +537,27 @@ void File::remove(const std::string& object) {
 void File::copy_object(const File& source, const std::string& object,
                        const std::string& destination) {
   const std::string from = normalize(object), to = normalize(destination);
+  haddr_t source_size = 0; // all the source holds: a bound on what the copy can need
+  if (H5Fget_eoa(source.impl_->file.getId(), &source_size) < 0) source_size = 0;
+  impl_->reserve(source_size);
   const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
   const bool ok = lcpl >= 0 && H5Pset_create_intermediate_group(lcpl, 1) >= 0 &&
                   H5Ocopy(source.impl_->file.getId(), from.c_str(), impl_->file.getId(), to.c_str(),
                           H5P_DEFAULT, lcpl) >= 0;
+  const std::string why = ok ? std::string() : stack_detail();
   if (lcpl >= 0) H5Pclose(lcpl);
-  if (!ok)
-    throw RuntimeError(
-        cat(impl_->name, ": cannot copy ", from, " of ", source.impl_->name, " to ", to));
+  if (!ok) {
+    impl_->mark_broken();
+    throw RuntimeError(cat(impl_->name, ": cannot copy ", from, " of ", source.impl_->name, " to ",
+                           to, ": ", why));
+  }
 }
 
 void File::flush() {
   try {
     impl_->file.flush(H5F_SCOPE_LOCAL);
   } catch (const H5::Exception& e) {
+    impl_->mark_broken();
     throw RuntimeError(cat(impl_->name, ": cannot flush: ", detail(e)));
   }
 }
@@ -449,11 +580,15 @@ void File::write_raw(const std::string& dataset, Kind kind, const void* data,
   Index count = 1;
   for (const Index d : dims) count *= d;
   if (const std::size_t slash = p.rfind('/'); slash > 0) create_group(p.substr(0, slash));
+  impl_->reserve(static_cast<std::uint64_t>(count) * (kind == Kind::uint8 ? 1 : 8));
   try {
     const H5::DataSpace space(static_cast<int>(extent.size()), extent.data());
     H5::DataSet ds = impl_->file.createDataSet(p, file_type(kind), space, untimed_dataset_plist());
     // HDF5 rejects a null buffer even for zero elements; the empty dataset is complete.
     if (count > 0) ds.write(data, memory_type(kind));
+    // Closed here, where a failure (the disk is full) can be reported: the destructor
+    // would only print it.
+    ds.close();
   } catch (const H5::Exception& e) {
     impl_->fail_write(cat("dataset ", p), e);
   }
@@ -610,7 +745,8 @@ void File::write_attribute(const std::string& object, const std::string& name,
                            const std::string& value) {
   try {
     const H5::StrType type = utf8_string_type();
-    impl_->new_attribute(object, name, type, H5::DataSpace(H5S_SCALAR)).write(type, value);
+    impl_->new_attribute(object, name, type, H5::DataSpace(H5S_SCALAR), value.size())
+        .write(type, value);
   } catch (const H5::Exception& e) {
     impl_->fail_write(cat("attribute ", name, " of ", normalize(object)), e);
   }

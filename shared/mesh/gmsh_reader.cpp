@@ -1,6 +1,7 @@
 #include "shared/mesh/gmsh_reader.hpp"
 
 #include "shared/util/error.hpp"
+#include "shared/util/input_file.hpp"
 
 #include <fcntl.h>
 #include <gmsh.h>
@@ -73,7 +74,7 @@ std::string trim(std::string s) {
 void check_msh_header(const std::filesystem::path& file) {
   const std::string name = file.string();
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) throw_input(name, ": no such file");
+  require_regular_file(file, "mesh file");
   if (lower(file.extension().string()) != ".msh")
     throw_input(name, ": not a Gmsh mesh file (allowed: the extension .msh)");
   std::ifstream in(file, std::ios::binary);

@@ -1,6 +1,7 @@
 #include "shared/mesh/shell.hpp"
 
 #include "shared/util/error.hpp"
+#include "shared/util/input_file.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/IO/OBJ.h>
@@ -386,9 +387,7 @@ using Soup = std::pair<std::vector<CgalPoint>, std::vector<std::vector<std::size
 
 std::uintmax_t file_size_or_throw(const std::filesystem::path& file) {
   std::error_code ec;
-  if (!std::filesystem::exists(file, ec)) throw_input(file.string(), ": no such file");
-  if (!std::filesystem::is_regular_file(file, ec))
-    throw_input(file.string(), ": not a regular file");
+  require_regular_file(file, "shell file");
   const auto size = std::filesystem::file_size(file, ec);
   if (ec) throw_input(file.string(), ": cannot read its size (", ec.message(), ")");
   if (size == 0) throw_input(file.string(), ": the file is empty");

@@ -15,4 +15,10 @@ inline constexpr int exit_bad_input = 2;
 int run_main(std::string_view program, int argc, char** argv,
              const std::function<int(int, char**)>& body);
 
+// A library object that cannot be released safely (an HDF5 file whose write failed on a
+// full disk: HDF5 1.10 may crash closing it, even in its own exit handler). run_main then
+// ends the process with std::_Exit after flushing the standard streams, so no exit
+// handler touches it; the operating system reclaims it.
+void keep_from_exit_handlers();
+
 } // namespace fdem

@@ -83,13 +83,27 @@ DeSet CoupledModel::de_set() const {
   return a;
 }
 
+namespace {
+
+// ½ Σ m v² + ½ u·f_int over the active nodes, with the internal forces the state holds.
+double fe_energy_of(const FemModel& fe, const FemState& fs) {
+  double e = 0.0;
+  for (Index i = 0; i < fe.num_nodes(); ++i)
+    if (fs.node_active[static_cast<std::size_t>(i)])
+      e += 0.5 * fs.mass[i] * fs.v.row(i).squaredNorm() + 0.5 * fs.u.row(i).dot(fs.f_int.row(i));
+  return e;
+}
+
+} // namespace
+
 double CoupledModel::fe_mechanical_energy() {
   compute_internal_force(fe_, fs_);
-  double e = 0.0;
-  for (Index i = 0; i < fe_.num_nodes(); ++i)
-    if (fs_.node_active[static_cast<std::size_t>(i)])
-      e +=
-          0.5 * fs_.mass[i] * fs_.v.row(i).squaredNorm() + 0.5 * fs_.u.row(i).dot(fs_.f_int.row(i));
+  return fe_energy_of(fe_, fs_);
+}
+
+double CoupledModel::mechanical_energy_now() const {
+  double e = fe_energy_of(fe_, fs_);
+  if (de_) e += de_->energies().kinetic() + de_->energies().elastic();
   return e;
 }
 

@@ -90,6 +90,10 @@ public:
   DeSet de_set() const;
   // ½ Σ m v² + ½ u·f_int of the active FE part as it is now (f_int recomputed).
   double fe_mechanical_energy();
+  // K + E of the whole model from its state as it is now, without recomputing forces: at
+  // the start of a run, before the FE's own books hold anything (they are kept from the
+  // first step on), this is the energy an initial velocity puts in.
+  double mechanical_energy_now() const;
   // Energies of the whole run. The coupling work is split out of the external work (FE
   // side tracked to t^{n+1}, the FE's own books to t^n: one step of coupling power apart).
   EnergyBudget budget() const;

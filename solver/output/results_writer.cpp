@@ -236,8 +236,16 @@ struct ResultsWriter::Impl {
 
   // References are read back from the finished file (xdmf_ref), so the XML cannot
   // disagree with the data.
-  void write_xdmf(const fs::path& h5_path, const fs::path& xdmf_path) const {
-    const h5::File h = h5::File::open_read(h5_path);
+  // The XML for `xdmf_path`, read from the closed .partial, naming `h5_path` (which the
+  // .partial becomes).
+  std::string xdmf_text(const fs::path& h5_path, const fs::path& xdmf_path) const {
+    const h5::File read = h5::File::open_read(partial);
+    const auto xdmf_ref = [&](const h5::File& h, const std::string& dataset) {
+      XdmfDataRef r = fdem::xdmf_ref(h, dataset);
+      r.file = h5_path;
+      return r;
+    };
+    const h5::File& h = read;
     XdmfWriter w;
     for (std::size_t k = 0; k < frames.size(); ++k) {
       const FrameInfo& info = frames[k];
@@ -275,7 +283,7 @@ struct ResultsWriter::Impl {
         }
       }
     }
-    w.write(xdmf_path);
+    return w.xml(xdmf_path);
   }
 };
 
@@ -291,13 +299,19 @@ ResultsWriter::ResultsWriter(fs::path out_dir, ResultsMeta meta) : impl_(std::ma
   // A stopped run's frames; previous complete results stay until finish() replaces them.
   fs::remove(impl_->partial, ec);
   impl_->file.emplace(h5::File::create(impl_->partial));
-  h5::File& h = *impl_->file;
-  h.write_attribute("/", "format", format_name);
-  h.write_attribute("/", "format_version", format_version);
-  h.write_attribute("/", "version", impl_->meta.version);
-  h.write_attribute("/", "config", impl_->meta.config);
-  h.write_attribute("/", "seed", impl_->meta.seed);
-  h.create_group("/frames");
+  try {
+    h5::File& h = *impl_->file;
+    h.write_attribute("/", "format", format_name);
+    h.write_attribute("/", "format_version", format_version);
+    h.write_attribute("/", "version", impl_->meta.version);
+    h.write_attribute("/", "config", impl_->meta.config);
+    h.write_attribute("/", "seed", impl_->meta.seed);
+    h.create_group("/frames");
+  } catch (...) { // the destructor does not run for a constructor that throws
+    impl_->file.reset();
+    fs::remove(impl_->partial, ec);
+    throw;
+  }
 }
 
 namespace {
@@ -442,7 +456,14 @@ ResultsWriter::ResultsWriter(fs::path out_dir, ResultsMeta meta, const StateArch
   }
 }
 
-ResultsWriter::~ResultsWriter() = default; // an unfinished file stays as .partial
+// An unfinished run's frames are no results: they would only fill the disk (the state
+// of a failed run is in last_good.h5).
+ResultsWriter::~ResultsWriter() {
+  if (!impl_ || impl_->finished) return;
+  impl_->file.reset();
+  std::error_code ec;
+  fs::remove(impl_->partial, ec);
+}
 
 void ResultsWriter::add_frame(const FrameData& frame) {
   impl_->check_open("add_frame");
@@ -476,24 +497,34 @@ Index ResultsWriter::num_frames() const {
 void ResultsWriter::finish(const Summary& summary) {
   impl_->check_open("finish");
   const std::string json = summary_json(summary); // a bad summary leaves the writer usable
-  impl_->finished = true; // a failure below is not retried: the .partial stays for inspection
+  // A failure below is not retried; the destructor removes the .partial.
   impl_->write_history();
   impl_->write_events();
   impl_->file->close();
   impl_->file.reset();
-
-  const fs::path h5_path = impl_->dir / "results.h5";
-  // The .partial becomes write_atomically's temporary, which syncs it, renames it
-  // over results.h5 and syncs the directory.
-  write_atomically(h5_path, [&](const fs::path& tmp) {
+  impl_->finished = true;
+  const fs::path h5_path = impl_->dir / "results.h5", xdmf_path = impl_->dir / "results.xdmf";
+  try {
+    const std::string xml = impl_->xdmf_text(h5_path, xdmf_path);
+    // The .partial becomes results.h5's temporary; the three files are replaced together
+    // once all three are complete, so a full disk leaves the previous results as they were.
+    const AtomicWrite files[] = {
+        {h5_path,
+         [&](const fs::path& tmp) {
+           std::error_code ec;
+           fs::rename(impl_->partial, tmp, ec);
+           if (ec)
+             throw_runtime("cannot rename ", impl_->partial.string(), " to ", tmp.string(), ": ",
+                           ec.message());
+         }},
+        {xdmf_path, [&](const fs::path& tmp) { write_text_file(tmp, xml); }},
+        {impl_->dir / "summary.json", [&](const fs::path& tmp) { write_text_file(tmp, json); }}};
+    write_atomically_together(files);
+  } catch (...) {
     std::error_code ec;
-    fs::rename(impl_->partial, tmp, ec);
-    if (ec)
-      throw_runtime("cannot rename ", impl_->partial.string(), " to ", tmp.string(), ": ",
-                    ec.message());
-  });
-  impl_->write_xdmf(h5_path, impl_->dir / "results.xdmf");
-  write_text_atomically(impl_->dir / "summary.json", json);
+    fs::remove(impl_->partial, ec);
+    throw;
+  }
 }
 
 const fs::path& ResultsWriter::directory() const {

@@ -4,6 +4,7 @@
 #include "shared/mesh/generators.hpp"
 #include "shared/mesh/gmsh_reader.hpp"
 #include "shared/util/error.hpp"
+#include "shared/util/input_file.hpp"
 #include "solver/fem/boundary_conditions.hpp"
 #include "solver/remesh/field_transfer.hpp"
 
@@ -227,13 +228,22 @@ std::optional<DeCalibration> look_up_calibration(const CaseFile& c, const fs::pa
                 recipe.radius_distribution, ", ", recipe.radius_spread,
                 "): the calibration would not apply");
   const std::string key = calibration_key(recipe, d.nu_mu, m.young, m.poisson);
+  const std::string calibrate_command =
+      cat("calibrate --E ", m.young, " --nu ", m.poisson, " --recipe ", d.recipe, " --nu-mu ",
+          d.nu_mu, " --cache ", cache_path.string());
+  std::error_code ec;
+  if (!fs::exists(cache_path, ec))
+    throw_input("de.calibration_cache: ", cache_path.string(),
+                ": no such file (relative paths resolve against the case file's directory); "
+                "create it with: ",
+                calibrate_command);
+  require_regular_file(cache_path, "calibration cache (de.calibration_cache)");
   const CalibrationCache cache = CalibrationCache::open(cache_path);
   const std::optional<CalibrationEntry> cal = cache.find(key);
   if (!cal)
     throw_input("de: no calibration for E = ", m.young, " Pa, nu = ", m.poisson, " (recipe ",
                 d.recipe, ", nu_mu ", d.nu_mu, ") in ", cache_path.string(),
-                "; run: calibrate --E ", m.young, " --nu ", m.poisson, " --recipe ", d.recipe,
-                " --nu-mu ", d.nu_mu, " --cache ", cache_path.string());
+                "; run: ", calibrate_command);
   DeCalibration out;
   out.coordination_target = cal->recipe.coordination_target;
   out.calibrated_gap_factor = cal->bond_gap_factor;

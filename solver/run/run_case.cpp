@@ -210,7 +210,9 @@ void TimeLoop::open(std::optional<Checkpoint>& ck) {
     sim_.start(ls_.dt);
     writer_->add_history(sim_.history_row());
     writer_->add_frame(sim_.frame());
-    ls_.initial_energy = sim_.budget().total();
+    // What went in: the FE's books count its initial kinetic energy only from the first
+    // step on, so it is taken from the state itself.
+    ls_.initial_energy = std::max(sim_.budget().total(), sim_.mechanical_energy_now());
   }
   last_good_ = snapshot();
   last_good_header_ = header();

@@ -59,6 +59,7 @@ public:
   }
 
   EnergyBudget budget() const { return model_->budget(); }
+  double mechanical_energy_now() const { return model_->mechanical_energy_now(); }
   FrameData frame() const { return frame_of(*model_); }
   HistoryRow history_row() const { return history_row_of(*model_, condition_names_, probes_); }
 
