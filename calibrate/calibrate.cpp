@@ -10,15 +10,18 @@
 #include "shared/util/log.hpp"
 #include "shared/util/main_guard.hpp"
 #include "shared/util/scoped_timer.hpp"
+#include "shared/util/threads.hpp"
 #include "shared/util/version.hpp"
 
 #include <omp.h>
 
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <numeric>
 #include <ostream>
 #include <sstream>
+#include <system_error>
 #include <vector>
 
 namespace fdem::calibration {
@@ -279,6 +282,7 @@ double add_failure_strain(const CalibrateOptions& o, const CalibrationRecipe& re
 
 int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
                   std::ostream& out) {
+  warn_if_oversubscribed(o.threads);
   if (o.threads > 0) omp_set_num_threads(static_cast<int>(o.threads));
   CalibrationCache cache = CalibrationCache::open(o.cache);
   if (answer_from_cache(o, cache, out)) return exit_ok;
@@ -311,10 +315,18 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
   if (!scan) {
     scan = scan_nu_range(ensemble, setup.scan);
     scan_seconds = scan_timer.seconds();
-    put_range_scan(o.cache, scan_key, *scan);
     log::info("reachable nu range of recipe '", recipe.name, "': ", describe_range(*scan), " (",
-              scan_seconds, " s; cached)");
-    check_reachable(*scan, o.nu, recipe.name);
+              scan_seconds, " s)");
+    // The scan is kept for later requests, but a refused request creates no cache file.
+    std::error_code ec;
+    const bool cache_exists = std::filesystem::exists(o.cache, ec);
+    try {
+      check_reachable(*scan, o.nu, recipe.name);
+    } catch (const InputError&) {
+      if (cache_exists) put_range_scan(o.cache, scan_key, *scan);
+      throw;
+    }
+    put_range_scan(o.cache, scan_key, *scan);
   }
   const ScopedTimer fit_timer;
   const FitResult fit = fit_micro_parameters(ensemble, *scan, o.E, o.nu, setup.fit);

@@ -116,6 +116,12 @@ void check_surroundings(const CookConfig& config, const cooker::ShellGeometry& g
 double checked_cell_size(const CookConfig& config, const cooker::ShellGeometry& geometry) {
   const RadiusDistribution& law = config.radii;
   const double r_mean = law.mean_radius();
+  // A radius so small (or large) that a sphere's volume under- or overflows gives NaN
+  // counts further on; no shell's units make such a radius meaningful.
+  if (!std::isnormal(law.mean_volume()) || !std::isnormal(r_mean))
+    throw_input("radius mean ", law.mean, ": a sphere's volume is not representable (",
+                law.mean_volume(), "); allowed: a mean radius between 1e-100 and 1e100 in the "
+                "shell's units");
   const double estimate = config.volume_fraction * geometry.volume() / law.mean_volume();
   if (estimate > double(config.max_particles))
     throw_input("the request needs about ", std::llround(estimate), " spheres (shell volume ",

@@ -12,9 +12,11 @@
 #include "shared/io/xdmf.hpp"
 #include "shared/mesh/shell.hpp"
 #include "shared/util/error.hpp"
+#include "shared/util/input_file.hpp"
 #include "shared/util/log.hpp"
 #include "shared/util/main_guard.hpp"
 #include "shared/util/progress.hpp"
+#include "shared/util/threads.hpp"
 
 #include <filesystem>
 #include <memory>
@@ -111,6 +113,12 @@ int run(int argc, char** argv) {
   const std::filesystem::path dir = output.has_parent_path() ? output.parent_path() : ".";
   if (!std::filesystem::is_directory(dir))
     fdem::throw_input("--output ", opt.output, ": directory ", dir.string(), " does not exist");
+  fdem::require_regular_file(opt.shell, "shell (--shell)");
+  std::filesystem::path xdmf = output;
+  xdmf.replace_extension(".xdmf");
+  if (fdem::same_file(output, opt.shell) || (opt.xdmf && fdem::same_file(xdmf, opt.shell)))
+    fdem::throw_input("--output ", opt.output, ": it is the input shell ", opt.shell,
+                      " (or its .xdmf would be); write the packing to another file (.h5)");
 
   fdem::ShellReport shell_report;
   const fdem::Shell shell = fdem::read_shell(opt.shell, &shell_report);
@@ -135,6 +143,7 @@ int run(int argc, char** argv) {
   cfg.max_particles = opt.max_particles;
   cfg.quality_samples = opt.quality_samples;
   cfg.threads = static_cast<int>(opt.threads);
+  fdem::warn_if_oversubscribed(opt.threads);
   PhaseProgress progress;
   cfg.progress = std::ref(progress);
 
@@ -153,8 +162,6 @@ int run(int argc, char** argv) {
   fdem::log::info("wrote ", output.string(), ": ", result.packing.num_particles(), " spheres, ",
                   result.packing.num_bonds(), " bonds");
   if (opt.xdmf) {
-    std::filesystem::path xdmf = output;
-    xdmf.replace_extension(".xdmf");
     fdem::write_packing_xdmf(xdmf, output, result.packing);
     fdem::log::info("wrote ", xdmf.string());
   }

@@ -29,6 +29,7 @@ struct RunArgs {
   std::vector<std::string> set;
   std::int64_t threads = 0;
   double checkpoint_every = 0.0;
+  bool overwrite = false;
   static void declare(fdem::Section<RunArgs>& s) {
     s.string("case", &RunArgs::case_file, fdem::required, "case file (YAML)")
         .positional()
@@ -46,6 +47,8 @@ struct RunArgs {
            "simulated time between checkpoints to <dir>/checkpoint.h5 (0: none); "
            "`solver resume <dir>` continues from the last one")
         .metavar("seconds");
+    s.boolean("overwrite", &RunArgs::overwrite,
+           "remove a checkpoint of another case found in <dir> instead of refusing to run");
   }
 };
 
@@ -53,6 +56,7 @@ struct ResumeArgs {
   std::string output, checkpoint;
   std::int64_t threads = 0;
   double checkpoint_every = 0.0;
+  bool overwrite = false;
   static void declare(fdem::Section<ResumeArgs>& s) {
     s.string("output", &ResumeArgs::output, fdem::required,
              "output directory of the run to continue (holds checkpoint.h5)")
@@ -67,6 +71,8 @@ struct ResumeArgs {
     s.real("checkpoint-every", &ResumeArgs::checkpoint_every, fdem::Range::at_least(0.0),
            "simulated time between further checkpoints (0: none)")
         .metavar("seconds");
+    s.boolean("overwrite", &ResumeArgs::overwrite,
+           "replace results.h5 of another case than the checkpoint's instead of refusing");
   }
 };
 
@@ -113,10 +119,12 @@ int run(int argc, char** argv) {
     options.resume_from = resume_args.checkpoint;
     options.threads = static_cast<int>(resume_args.threads);
     options.checkpoint_every = resume_args.checkpoint_every;
+    options.overwrite = resume_args.overwrite;
     fdem::run_case(options);
     return fdem::exit_ok;
   }
   options.checkpoint_every = run_args.checkpoint_every;
+  options.overwrite = run_args.overwrite;
   options.case_file = run_args.case_file;
   options.output = run_args.output;
   options.overrides = run_args.set;

@@ -9,6 +9,8 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -572,9 +574,56 @@ void apply_override(YAML::Node& root, const std::string& text, Origins& o) {
 
 } // namespace
 
+namespace {
+
+// The offset of the first byte that is not part of well-formed UTF-8 (overlong forms,
+// surrogates and code points past U+10FFFF included), or npos. Strings of the case go
+// into results (summary.json, HDF5 attributes) that other programs must be able to read.
+std::size_t first_invalid_utf8(std::string_view s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    int more = 0; // continuation bytes
+    if (c >= 0x80) more = (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xE ? 2 : (c >> 3) == 0x1E ? 3 : -1;
+    if (more < 0 || i + static_cast<std::size_t>(more) >= s.size() + (more == 0 ? 1 : 0))
+      return i;
+    std::uint32_t cp = more == 0 ? c : c & (0x3Fu >> more);
+    for (int k = 1; k <= more; ++k) {
+      const auto d = static_cast<unsigned char>(s[i + static_cast<std::size_t>(k)]);
+      if ((d >> 6) != 0x2) return i;
+      cp = (cp << 6) | (d & 0x3Fu);
+    }
+    constexpr std::uint32_t least[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < least[more] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return i;
+    i += static_cast<std::size_t>(more) + 1;
+  }
+  return std::string_view::npos;
+}
+
+// `where` is a file name (line and column are added) or an option.
+void require_utf8(std::string_view text, const std::string& where, bool is_file) {
+  const std::size_t bad = first_invalid_utf8(text);
+  if (bad == std::string_view::npos) return;
+  char byte[8];
+  std::snprintf(byte, sizeof byte, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(text[bad])));
+  std::string at = where;
+  if (is_file) {
+    const std::size_t nl = text.substr(0, bad).rfind('\n');
+    const std::size_t column = bad - (nl == std::string_view::npos ? 0 : nl + 1) + 1;
+    at += cat(":", 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(bad), '\n'),
+              ":", column);
+  }
+  throw_input(at, ": not UTF-8 text (byte ", byte, "); case files and --set values must be UTF-8");
+}
+
+} // namespace
+
 void parse_text(const SectionSpec& spec, void* obj, std::string_view yaml,
                 const std::string& origin, const std::vector<std::string>& overrides) {
   Origins o{origin, {}};
+  require_utf8(yaml, origin, true);
+  for (const std::string& text : overrides)
+    require_utf8(text, "--set " + text.substr(0, text.find('=')), false);
   YAML::Node root;
   try {
     root = YAML::Load(std::string(yaml));

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -23,6 +24,8 @@
 #include <iterator>
 #include <numeric>
 #include <sstream>
+#include <string_view>
+#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -424,6 +427,33 @@ void check_binary_stl_coordinates(const std::filesystem::path& file, std::uint32
 
 // CGAL's STL reader guesses ASCII or binary and accepts a short file as an
 // empty binary one; decide here so that the error can say what is wrong.
+// CGAL's text readers stop at a coordinate they cannot read (or read "nan" and weld it
+// anywhere) and say only that the file does not parse: the lines that start with
+// `keyword` ("v" in OBJ, "vertex" in ASCII STL) are checked first for three finite numbers,
+// so a bad one is named by its line.
+void check_text_coordinates(const std::filesystem::path& file, std::string_view keyword) {
+  std::ifstream is(file, std::ios::binary);
+  std::string line;
+  for (std::size_t number = 1; std::getline(is, line); ++number) {
+    std::istringstream words(line);
+    std::string first;
+    if (!(words >> first) || first != keyword) continue;
+    int finite = 0;
+    for (std::string w; finite < 3 && words >> w; ++finite) {
+      double v = 0.0;
+      const char* begin = w.data() + (w.front() == '+' ? 1 : 0);
+      const char* end = w.data() + w.size();
+      const auto [ptr, ec] = std::from_chars(begin, end, v);
+      if (ec != std::errc() || ptr != end || !std::isfinite(v)) break;
+    }
+    if (finite < 3) {
+      while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+      throw_input(file.string(), ":", number, ": '", line.substr(line.find_first_not_of(" \t")),
+                  "': a vertex needs three finite coordinates");
+    }
+  }
+}
+
 void check_stl_layout(const std::filesystem::path& file, std::uintmax_t size) {
   const std::string head = head_bytes(file, 84);
   const auto text_start = head.find_first_not_of(" \t\r\n");
@@ -437,7 +467,10 @@ void check_stl_layout(const std::filesystem::path& file, std::uintmax_t size) {
       check_binary_stl_coordinates(file, n);
       return;
     }
-    if (says_solid) return; // ASCII
+    if (says_solid) { // ASCII
+      check_text_coordinates(file, "vertex");
+      return;
+    }
     throw_input(file.string(), ": not a valid binary STL: the header declares ", n, " triangles (",
                 expected, " bytes) but the file has ", size, " bytes",
                 size < expected ? " (truncated, or not an STL file)" : " (not an STL file)");
@@ -445,6 +478,7 @@ void check_stl_layout(const std::filesystem::path& file, std::uintmax_t size) {
   if (!says_solid)
     throw_input(file.string(), ": not an STL file: no 'solid' keyword (ASCII) and shorter than ",
                 "the 84-byte binary header (", size, " bytes)");
+  check_text_coordinates(file, "vertex");
 }
 
 // OFF is read here rather than by CGAL's reader, which trusts the file: it
@@ -563,6 +597,7 @@ Soup read_soup(const std::filesystem::path& file, const std::string& ext, std::u
       CGAL::IO::set_mode(is, CGAL::IO::BINARY);
       ok = CGAL::IO::read_STL(is, points, polygons);
     } else if (ext == ".obj") {
+      check_text_coordinates(file, "v");
       std::ifstream is(file);
       ok = CGAL::IO::read_OBJ(is, points, polygons);
     } else {

@@ -26,6 +26,17 @@ public:
   using std::runtime_error::runtime_error;
 };
 
+// A run stopped on request (SIGINT, SIGTERM) at a point where it could stop cleanly;
+// programs exit with 128 + the signal's number, as a shell reports a signal.
+class Interrupted : public std::runtime_error {
+public:
+  Interrupted(int signal, const std::string& what) : std::runtime_error(what), signal_(signal) {}
+  int signal() const { return signal_; }
+
+private:
+  int signal_;
+};
+
 // Concatenates anything streamable; the project's one message builder (GCC 12
 // has no <format>).
 template <class... Args>

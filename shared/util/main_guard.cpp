@@ -24,6 +24,9 @@ int guarded(std::string_view program, int argc, char** argv,
   } catch (const InputError& e) {
     std::cerr << program << ": error: " << e.what() << '\n';
     return exit_bad_input;
+  } catch (const Interrupted& e) {
+    std::cerr << program << ": stopped: " << e.what() << '\n';
+    return 128 + e.signal();
   } catch (const RuntimeError& e) {
     std::cerr << program << ": failed: " << e.what() << '\n';
     return exit_runtime_failure;

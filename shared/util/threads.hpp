@@ -12,6 +12,7 @@
 // when they start (idle_cores()).
 
 #include "shared/geometry/types.hpp"
+#include "shared/util/log.hpp"
 
 #include <omp.h>
 
@@ -26,6 +27,16 @@ inline int threads_for(Index work, int requested, Index work_per_thread = 20000)
   const int cap = requested < 0 ? -requested : omp_get_max_threads();
   const auto useful = static_cast<int>(std::max<Index>(1, work / work_per_thread));
   return std::max(1, std::min(cap, useful));
+}
+
+// A user's --threads above the machine's processors makes threads wait for each other at
+// every barrier (30 times slower on 2 cores with 1024): said once, at the start.
+inline void warn_if_oversubscribed(Index requested) {
+  const int procs = omp_get_num_procs();
+  if (requested > procs)
+    log::warn("--threads ", requested, " is more than the ", procs,
+              " processors of this machine: threads will wait for each other (much slower, same "
+              "results); use at most ", procs);
 }
 
 // OpenMP's thread count less the 1-minute load average (rounded), at least 1.

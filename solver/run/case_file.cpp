@@ -63,6 +63,10 @@ void TimeSection::declare(Section<TimeSection>& s) {
   s.real("end_time", &TimeSection::end_time, required, Range::positive(), "simulated time [s]");
   s.real("safety", &TimeSection::safety, Range::left_open(0, 1),
          "dt = safety * min(dt_FE, dt_DE), both guaranteed-stable bounds");
+  s.integer("max_steps", &TimeSection::max_steps, Range::closed(1, 1e15),
+            "refuse a run that needs more steps than this (end_time / dt, checked at the start "
+            "and whenever new DEs shorten the step): a typo in end_time or in a material "
+            "constant would otherwise run for years");
 }
 
 void DeSection::declare(Section<DeSection>& s) {

@@ -133,24 +133,44 @@ void write_checkpoint(const fs::path& file, const CheckpointHeader& h, const Sta
   ++written;
 }
 
-Checkpoint read_checkpoint(const fs::path& file) {
-  if (!fs::exists(file))
-    throw_input("no checkpoint ", file.string(), " (a run writes one with --checkpoint-every T)");
-  Checkpoint c;
-  c.file = std::make_shared<h5::File>(h5::File::open_read(file));
-  const h5::File& f = *c.file;
+namespace {
+
+CheckpointHeader header_of(const h5::File& f) {
+  const fs::path& file = f.path();
   if (!f.has_attribute("/", "format") || f.read_attribute_string("/", "format") != format_name)
     throw_input(file.string(), ": not an fdem checkpoint");
   if (f.read_attribute_int64("/", "format_version") != format_version)
     throw_input(file.string(), ": checkpoint format version ",
                 f.read_attribute_int64("/", "format_version"), " (this solver reads ",
                 format_version, ")");
-  c.header.version = f.read_attribute_string("/", "version");
-  c.header.config = f.read_attribute_string("/", "config");
-  c.header.case_dir = f.read_attribute_string("/", "case_dir");
-  c.header.seed = f.read_attribute_uint64("/", "seed");
-  c.header.time = f.read_attribute_double("/", "time");
-  c.header.step = f.read_attribute_int64("/", "step");
+  CheckpointHeader h;
+  h.version = f.read_attribute_string("/", "version");
+  h.config = f.read_attribute_string("/", "config");
+  h.case_dir = f.read_attribute_string("/", "case_dir");
+  h.seed = f.read_attribute_uint64("/", "seed");
+  h.time = f.read_attribute_double("/", "time");
+  h.step = f.read_attribute_int64("/", "step");
+  return h;
+}
+
+void require_checkpoint(const fs::path& file) {
+  if (!fs::exists(file))
+    throw_input("no checkpoint ", file.string(), " (a run writes one with --checkpoint-every T)");
+}
+
+} // namespace
+
+CheckpointHeader read_checkpoint_header(const fs::path& file) {
+  require_checkpoint(file);
+  return header_of(h5::File::open_read(file));
+}
+
+Checkpoint read_checkpoint(const fs::path& file) {
+  require_checkpoint(file);
+  Checkpoint c;
+  c.file = std::make_shared<h5::File>(h5::File::open_read(file));
+  const h5::File& f = *c.file;
+  c.header = header_of(f);
   c.state = read_archive(f, "/state");
   if (!f.is_group("/frames")) throw_input(file.string(), ": no /frames group");
   return c;

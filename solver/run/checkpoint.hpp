@@ -52,6 +52,8 @@ struct Checkpoint {
 // InputError (naming the file) if it is missing, not a checkpoint, of another format
 // version or damaged.
 Checkpoint read_checkpoint(const std::filesystem::path& file);
+// The header alone (same checks), without reading the state.
+CheckpointHeader read_checkpoint_header(const std::filesystem::path& file);
 
 // The archive as datasets under `group`, and back.
 void write_archive(h5::File& file, const std::string& group, const StateArchive& archive);

@@ -215,6 +215,10 @@ std::optional<DeCalibration> look_up_calibration(const CaseFile& c, const fs::pa
     throw_input("remesh.threshold: required (> 0) when remesh.enabled is true");
   if (!needs_de) return std::nullopt;
   if (!(c.de.radius_mean > 0.0)) throw_input("de.radius_mean: required (> 0) when there are DEs");
+  // Below a nanometre a DE is no continuum's particle, and r³ soon underflows.
+  if (c.de.radius_mean < 1e-9)
+    throw_input("de.radius_mean: ", c.de.radius_mean,
+                " m (allowed: at least 1e-9 m when there are DEs)");
   const DeSection& d = c.de;
   const MaterialSection& m = c.material;
   const fs::path cache_path = fs::path(d.calibration_cache).is_absolute()

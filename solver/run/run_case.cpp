@@ -5,11 +5,13 @@
 #include "shared/util/log.hpp"
 #include "shared/util/progress.hpp"
 #include "shared/util/scoped_timer.hpp"
+#include "shared/util/stop_request.hpp"
 #include "shared/util/threads.hpp"
 #include "shared/util/version.hpp"
 #include "solver/fem/element_quality.hpp"
 #include "solver/output/results_writer.hpp"
 #include "solver/run/checkpoint.hpp"
+#include "solver/run/output_dir.hpp"
 #include "solver/run/simulation.hpp"
 
 #include <omp.h>
@@ -131,6 +133,7 @@ RunInput read_input(const RunOptions& options) {
     in.c = parse_case_text<CaseFile>(in.checkpoint->header.config, from.string() + ":/config");
     in.resolved = in.checkpoint->header.config;
     in.case_dir = in.checkpoint->header.case_dir;
+    check_results_belong(options.output, from, in.resolved, options.overwrite);
     log::info("resuming from ", from.string(), " at t = ", in.checkpoint->header.time, " s (step ",
               in.checkpoint->header.step, ")");
   } else {
@@ -138,6 +141,7 @@ RunInput read_input(const RunOptions& options) {
     in.resolved = to_yaml(in.c);
     in.case_dir = fs::absolute(options.case_file.has_parent_path() ? options.case_file.parent_path()
                                                                    : fs::path("."));
+    clear_stale_checkpoints(options.output, in.resolved, options.overwrite);
   }
   return in;
 }
@@ -159,6 +163,9 @@ private:
   StateArchive snapshot() const;
   CheckpointHeader header() const;
   [[noreturn]] void diverge(const std::string& why);
+  void check_step_count(double from) const;
+  void check_checkpoint_interval() const;
+  [[noreturn]] void stop_on(int signal);
   void check_energy();
   void outputs(bool last);
   void events();
@@ -187,6 +194,7 @@ void TimeLoop::open(std::optional<Checkpoint>& ck) {
   if (ck) {
     sim_.restore_state(ck->state);
     ls_.restore(ck->state);
+    check_checkpoint_interval();
     // A resumed run keeps the interval it was started with unless told otherwise.
     if (options_.checkpoint_every > 0) {
       ls_.checkpoint_every = options_.checkpoint_every;
@@ -197,9 +205,14 @@ void TimeLoop::open(std::optional<Checkpoint>& ck) {
   } else {
     ls_.dt = sim_.stable_step();
     if (!std::isfinite(ls_.dt) || !(ls_.dt > 0))
-      throw_runtime("no stable time step (dt = ", ls_.dt, " s)");
+      throw_input("no stable time step (dt = ", ls_.dt, " s; FE bound ", sim_.dt_fe(),
+                  " s, DE bound ", sim_.dt_de(), " s): check material.density (",
+                  cf_.material.density, " kg/m^3) and material.young (", cf_.material.young,
+                  " Pa)");
     log::info("dt = ", ls_.dt, " s (FE bound ", sim_.dt_fe(), " s, DE bound ", sim_.dt_de(),
               " s, safety ", cf_.time.safety, ")");
+    check_step_count(0.0);
+    check_checkpoint_interval();
     const Index estimated_steps = static_cast<Index>(std::ceil(end_time / ls_.dt - 1e-9));
     ls_.history_every = cf_.output.history_every > 0 ? cf_.output.history_every
                                                      : std::max<Index>(1, estimated_steps / 2000);
@@ -235,6 +248,40 @@ CheckpointHeader TimeLoop::header() const {
   h.time = sim_.time();
   h.step = ls_.steps;
   return h;
+}
+
+// end_time / dt steps from `from` on: refused past time.max_steps, before the run spends
+// them (a step count in the billions is a typo, not a simulation).
+void TimeLoop::check_step_count(double from) const {
+  const double steps = (cf_.time.end_time - from) / ls_.dt;
+  if (steps > static_cast<double>(cf_.time.max_steps))
+    throw_input("time: the run needs about ", steps, " steps (end_time ", cf_.time.end_time,
+                " s", from > 0 ? cat(" from t = ", from, " s") : std::string(), ", dt = ", ls_.dt,
+                " s: FE bound ", sim_.dt_fe(), " s, DE bound ", sim_.dt_de(),
+                " s), more than time.max_steps = ", cf_.time.max_steps,
+                "; check end_time and the material, or raise time.max_steps");
+}
+
+// Between two steps, where the state is whole: a checkpoint if the run writes them, then
+// the exit a shell expects for the signal (no results: the run did not finish).
+void TimeLoop::stop_on(int signal) {
+  std::string what = cat(StopRequest::name(signal), " at t = ", sim_.time(), " s (step ", ls_.steps,
+                         ")");
+  if (ls_.checkpoint_every > 0) {
+    write_checkpoint(checkpoint_path(options_.output), header(), snapshot(), *writer_);
+    what += cat("; checkpoint written: continue with `solver resume ", options_.output.string(),
+                "`");
+  } else {
+    what += "; no checkpoint (a run started with --checkpoint-every T can be resumed)";
+  }
+  throw Interrupted(signal, what + "; no results written");
+}
+
+void TimeLoop::check_checkpoint_interval() const {
+  if (options_.checkpoint_every > 0 && options_.checkpoint_every < ls_.dt)
+    throw_input("--checkpoint-every: ", options_.checkpoint_every,
+                " s is shorter than the time step ", ls_.dt,
+                " s (allowed: 0 for none, or at least one step)");
 }
 
 void TimeLoop::diverge(const std::string& why) {
@@ -296,6 +343,7 @@ void TimeLoop::events() {
     log::info("dt = ", dt_new, " s from t = ", sim_.time(), " s");
     ls_.dt = dt_new;
     ls_.dt_min = std::min(ls_.dt_min, ls_.dt);
+    check_step_count(sim_.time());
     sim_.start(ls_.dt);
   }
   ls_.since_start = 0;
@@ -309,6 +357,7 @@ void TimeLoop::run() {
   constexpr Index snapshot_every = 100;
   constexpr double snapshot_budget = 0.01;
   const ScopedTimer loop;
+  const StopRequest stop;
   Progress bar("solve", 1000);
   bar.update(static_cast<std::int64_t>(1000.0 * sim_.time() / end_time));
   while (sim_.time() < end_time * (1.0 - 1e-12)) {
@@ -339,10 +388,15 @@ void TimeLoop::run() {
     }
     if (ls_.checkpoint_every > 0 && (sim_.time() >= ls_.next_checkpoint || last)) {
       ScopedTimer t(checkpoint_seconds_);
-      while (ls_.next_checkpoint <= sim_.time()) ls_.next_checkpoint += ls_.checkpoint_every;
+      // The next multiple of the interval past now, computed rather than stepped to, so an
+      // interval far below the time's resolution still moves on.
+      ls_.next_checkpoint = std::max(
+          std::nextafter(sim_.time(), std::numeric_limits<double>::infinity()),
+          ls_.checkpoint_every * (std::floor(sim_.time() / ls_.checkpoint_every) + 1.0));
       write_checkpoint(checkpoint_path(options_.output), header(), snapshot(), *writer_);
     }
     bar.update(static_cast<std::int64_t>(1000.0 * sim_.time() / end_time));
+    if (const int sig = stop.signal(); sig != 0) stop_on(sig);
   }
   bar.finish();
   loop_seconds_ = loop.seconds();
@@ -408,6 +462,7 @@ RunSummary TimeLoop::finish(Index n_fe_initial, int threads, const ScopedTimer& 
 
 RunSummary run_case(const RunOptions& options) {
   const ScopedTimer wall;
+  const OutputLock lock(options.output);
   RunInput in = read_input(options);
   for (const auto& line : echo_lines(in.c)) log::info(line);
   Simulation sim(std::move(in.c), in.case_dir);
@@ -415,6 +470,7 @@ RunSummary run_case(const RunOptions& options) {
   const Index n_fe_initial = sim.fe().num_elements();
   const Index work_per_step =
       (sim.de() ? sim.de()->num_beams() + sim.de()->num_particles() : 0) + 8 * sim.fe_active();
+  warn_if_oversubscribed(options.threads);
   const int threads = threads_for(std::max<Index>(work_per_step, cf.remesh.enabled ? 200000 : 0),
                                   options.threads > 0 ? options.threads : -idle_cores());
   omp_set_num_threads(threads);

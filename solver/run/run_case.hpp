@@ -33,6 +33,9 @@ struct RunOptions {
   // comes from the checkpoint; case_file and overrides are not used.
   bool resume = false;
   std::filesystem::path resume_from;
+  // Replace a checkpoint of another case in `output` (run), or results of another case
+  // than the checkpoint's (resume), instead of refusing (solver/run/output_dir.hpp).
+  bool overwrite = false;
 };
 
 struct RunSummary {
