@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <mutex>
@@ -87,6 +88,9 @@ void init_library() {
   std::call_once(once, [] {
     H5::Exception::dontPrint();
     H5Eset_auto2(H5E_DEFAULT, capture_error, nullptr);
+    // Before HDF5's own exit handler (registered earlier, so run later): with a handler
+    // installed, closing the library after a failed open of a damaged file never ends.
+    std::atexit([] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
   });
 }
 

@@ -211,9 +211,20 @@ TEST(CalibrateProgramExit, UnreachableNuExitsWithTwoAndTheRange) {
   const std::string common = " --particles 300 --seeds 1 --scan-points 3 --solver cholesky "
                              "--cache " +
                              cache.string();
+  // A refused request creates no cache file...
   const ProgramRun high = run_program("--E 1e11 --nu 0.49" + common, scratch("high.err"));
   EXPECT_EQ(high.exit_code, 2) << high.err;
   EXPECT_NE(high.err.find("reachable nu range is ["), std::string::npos) << high.err;
+  EXPECT_FALSE(fs::exists(cache));
+  // ... but keeps its scan in one that exists, for the next request.
+  {
+    h5::File f = h5::File::create(cache);
+    f.write_attribute("/", "format", std::string(calibration_cache_format));
+    f.write_attribute("/", "format_version", calibration_cache_format_version);
+    f.close();
+  }
+  const ProgramRun kept = run_program("--E 1e11 --nu 0.49" + common, scratch("kept.err"));
+  EXPECT_EQ(kept.exit_code, 2) << kept.err;
   // Now from the cached scan, without packing.
   const ProgramRun again = run_program("--E 1e11 --nu 0.49" + common, scratch("again.err"));
   EXPECT_EQ(again.exit_code, 2) << again.err;

@@ -344,7 +344,7 @@ TEST(CaseFile, DuplicateKeys) {
 TEST(CaseFile, MissingFile) {
   const auto path = std::filesystem::path(FDEM_TEST_TMP) / "config_no_such_file.yaml";
   EXPECT_EQ(input_error([&] { fdem::parse_case_file<Case>(path); }),
-            path.string() + ": cannot open the case file");
+            path.string() + ": no such file (the case file)");
 }
 
 TEST(CaseFile, ListsOfSections) {

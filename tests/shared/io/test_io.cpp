@@ -266,7 +266,8 @@ TEST(H5, OpenRefusesMissingTextEmptyTruncatedFiles) {
   const fs::path dir = scratch_dir("open_errors");
   EXPECT_MESSAGE_HAS(message_of<InputError>([&] { File::open_read(dir / "absent.h5"); }),
                      "absent.h5", "no such file");
-  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { File::open_read(dir); }), "not a regular file");
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { File::open_read(dir); }), "is a directory",
+                     "must be a regular file");
   write_bytes(dir / "text.h5", "this is not HDF5\n");
   EXPECT_MESSAGE_HAS(message_of<InputError>([&] { File::open_read(dir / "text.h5"); }), "text.h5",
                      "not an HDF5 file");

@@ -654,10 +654,11 @@ TEST(ResultsWriter, UnfinishedRunLeavesThePreviousResults) {
   EXPECT_EQ(read_bytes(dir / "results.h5"), h5_before);
   EXPECT_EQ(read_bytes(dir / "results.xdmf"), xdmf_before);
   EXPECT_EQ(read_bytes(dir / "summary.json"), json_before);
-  EXPECT_TRUE(fs::exists(dir / "results.h5.partial"));
+  // Its frames are no results: they went with it.
+  EXPECT_FALSE(fs::exists(dir / "results.h5.partial"));
 
-  // The next writer starts afresh over the stale .partial (even one that is not
-  // HDF5), and its finish replaces the old results.
+  // The next writer starts afresh over a stale .partial of a killed run (even one that
+  // is not HDF5), and its finish replaces the old results.
   write_bytes(dir / "results.h5.partial", "garbage from a crash");
   {
     ResultsWriter w(dir, meta());
