@@ -82,31 +82,43 @@ CookEstimate estimate_cook(const Shell& shell, const CookConfig& config) {
 
   const RadiusDistribution& law = config.radii;
   const double r_mean = law.mean_radius(), r_max = law.r_max();
-  const double mean_volume = law.mean_volume();
-  const double phi = config.volume_fraction;
-  e.spheres = phi * e.shell_volume / mean_volume;
+  e.spheres = config.volume_fraction * e.shell_volume / law.mean_volume();
 
   const double h = 2.0 * r_max + skin_factor * r_mean;
   e.grid_cells = 1.0;
   for (int k = 0; k < 3; ++k) e.grid_cells *= std::ceil(std::max(hi[k] - lo[k], 0.0) / h) + 2.0;
   if (nv == 0) e.grid_cells = 0.0;
 
+  const SphereCost cost = sphere_cost(config);
+  e.verlet_neighbours = cost.verlet_neighbours;
+  e.bond_candidates = cost.bond_candidates;
+  e.bytes_per_sphere = cost.bytes;
+  e.bytes = e.spheres * e.bytes_per_sphere + e.grid_cells * bytes_per_cell +
+            double(t.rows()) * bytes_per_triangle;
+  return e;
+}
+
+SphereCost sphere_cost(const CookConfig& config) {
+  SphereCost c;
+  const RadiusDistribution& law = config.radii;
+  const double r_mean = law.mean_radius(), r_max = law.r_max();
+  const double mean_volume = law.mean_volume();
+  const double phi = config.volume_fraction;
+  const double h = 2.0 * r_max + skin_factor * r_mean;
   // Centres within distance d of a sphere, at number density φ / E[4/3 π r³]:
   // φ d³ / E[r³]. Verlet lists reach r_i + r_j + skin ≤ h, both directions;
   // bond candidates (i < j) reach (1 + ε)(2 r_max).
   const double mean_r3 = mean_volume / (4.0 / 3.0 * std::numbers::pi);
   const auto within = [&](double d) { return phi * d * d * d / mean_r3; };
-  e.verlet_neighbours = within(h);
+  c.verlet_neighbours = within(h);
   const double gap = config.bond_gap_factor ? *config.bond_gap_factor : first_bond_gap;
-  e.bond_candidates = 0.5 * within((1.0 + gap) * 2.0 * r_max);
-  const double bonds = config.bond_gap_factor ? e.bond_candidates : 0.5 * config.coordination;
-  const double relaxation = relax_fixed_bytes + bytes_per_verlet_neighbour * e.verlet_neighbours;
+  c.bond_candidates = 0.5 * within((1.0 + gap) * 2.0 * r_max);
+  const double bonds = config.bond_gap_factor ? c.bond_candidates : 0.5 * config.coordination;
+  const double relaxation = relax_fixed_bytes + bytes_per_verlet_neighbour * c.verlet_neighbours;
   const double bonding =
-      bond_fixed_bytes + bytes_per_bond_candidate * e.bond_candidates + bytes_per_bond * bonds;
-  e.bytes_per_sphere = overhead * std::max(relaxation, bonding);
-  e.bytes = e.spheres * e.bytes_per_sphere + e.grid_cells * bytes_per_cell +
-            double(t.rows()) * bytes_per_triangle;
-  return e;
+      bond_fixed_bytes + bytes_per_bond_candidate * c.bond_candidates + bytes_per_bond * bonds;
+  c.bytes = overhead * std::max(relaxation, bonding);
+  return c;
 }
 
 void check_cook_resources(const Shell& shell, const CookConfig& config) {

@@ -25,6 +25,16 @@ struct CookEstimate {
   double bond_candidates = 0.0;   // pairs per sphere the bonding step examines
 };
 
+// The part of the estimate that scales with the sphere count, from the configuration
+// alone: what any packing by cook() costs per sphere at its peak (the solver's run
+// estimate, solver/run/memory_estimate.hpp, counts its packings with it).
+struct SphereCost {
+  double bytes = 0.0;             // peak over the run, per sphere
+  double verlet_neighbours = 0.0; // per sphere, of the relaxation lists
+  double bond_candidates = 0.0;   // pairs per sphere the bonding step examines
+};
+SphereCost sphere_cost(const CookConfig& config);
+
 // Needs validate(config) to have passed. Non-finite coordinates give NaN
 // figures (the shell check that follows rejects them).
 CookEstimate estimate_cook(const Shell& shell, const CookConfig& config);

@@ -1,6 +1,7 @@
 #include "solver/remesh/remesher.hpp"
 
 #include "cooker/radius_distribution.hpp"
+#include "cooker/resource_guard.hpp"
 #include "shared/util/log.hpp"
 #include "shared/util/scoped_timer.hpp"
 #include "solver/common/state_archive.hpp"
@@ -57,14 +58,28 @@ void log_junction_strains(const DemModel& de, std::span<const Index> junction) {
 Remesher::Remesher(RemeshSettings settings, std::optional<SubstitutionCriterion> criterion)
     : s_(std::move(settings)), criterion_(std::move(criterion)), pack_seed_(s_.packing.seed) {}
 
-CookConfig Remesher::cook_config(std::uint64_t seed) const {
+CookConfig cook_config_of(const PackingSettings& packing, std::uint64_t seed) {
   CookConfig cook;
-  cook.radii.kind = radius_kind_from_string(s_.packing.radius_distribution);
-  cook.radii.mean = s_.packing.radius_mean;
-  cook.radii.spread = s_.packing.radius_spread;
+  cook.radii.kind = radius_kind_from_string(packing.radius_distribution);
+  cook.radii.mean = packing.radius_mean;
+  cook.radii.spread = packing.radius_spread;
   cook.seed = seed;
-  cook.coordination = s_.packing.coordination_target;
+  cook.coordination = packing.coordination_target;
   return cook;
+}
+
+PackingCost packing_cost(const PackingSettings& packing, const VolumeMesh& mesh, double tile_size) {
+  const CookConfig cook = cook_config_of(packing, packing.seed);
+  cook.radii.validate();
+  PackingCost c;
+  c.spheres_per_volume = cook.volume_fraction / cook.radii.mean_volume();
+  c.bytes_per_sphere = cooker::sphere_cost(cook).bytes;
+  c.one_tile = (tile_size > 0.0 ? tile_size : automatic_tile_size(mesh, cook)) == whole_mesh_tile;
+  return c;
+}
+
+CookConfig Remesher::cook_config(std::uint64_t seed) const {
+  return cook_config_of(s_.packing, seed);
 }
 
 void Remesher::make_template(CoupledModel& model) {

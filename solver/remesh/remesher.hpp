@@ -44,6 +44,21 @@ struct PackingSettings {
   double fe_density = 0.0;           // the DEs get the mass of the FE volume they replace
 };
 
+// The cooker's configuration for packings with these settings and seed.
+CookConfig cook_config_of(const PackingSettings& packing, std::uint64_t seed);
+
+// What packing DEs with these settings costs, for the run's memory estimate before anything
+// is packed (solver/run/memory_estimate.hpp): spheres per m³ of body and cook()'s peak bytes
+// per sphere (cooker/resource_guard.hpp), and whether the on-demand template of `mesh` in
+// tiles of `tile_size` (0: automatic_tile_size) is one tile. InputError for a radius law
+// the cooker refuses.
+struct PackingCost {
+  double spheres_per_volume = 0.0;
+  double bytes_per_sphere = 0.0;
+  bool one_tile = false;
+};
+PackingCost packing_cost(const PackingSettings& packing, const VolumeMesh& mesh, double tile_size);
+
 struct RemeshSettings {
   Coalescence coalescence = Coalescence::extend;
   PartSource source = PartSource::packing_template;

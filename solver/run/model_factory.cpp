@@ -4,8 +4,11 @@
 #include "shared/mesh/generators.hpp"
 #include "shared/mesh/gmsh_reader.hpp"
 #include "shared/util/error.hpp"
+#include "shared/util/log.hpp"
+#include "shared/util/memory_budget.hpp"
 #include "solver/fem/boundary_conditions.hpp"
 #include "solver/remesh/field_transfer.hpp"
+#include "solver/run/memory_estimate.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -197,7 +200,14 @@ FemModel make_fe_model(const CaseFile& c, const fs::path& case_dir) {
   std::sort(names.begin(), names.end());
   const auto dup = std::adjacent_find(names.begin(), names.end());
   if (dup != names.end()) throw_input("boundary_conditions/probes: name '", *dup, "' used twice");
+  // The run's memory is checked before anything that scales with it is built (the mesh
+  // of a box is refused from its cell counts alone, docs/memory.md).
+  if (const std::optional<RunMemoryCounts> box = box_memory_counts(c.mesh))
+    check_run_memory(estimate_run_memory(*box));
   VolumeMesh mesh = build_mesh(c.mesh, case_dir);
+  const RunMemoryEstimate memory = estimate_run_memory(c, mesh);
+  log::info("memory estimate: ", format_bytes(memory.bytes), " (", describe(memory), ")");
+  check_run_memory(memory);
   std::vector<BoundaryCondition> fe_bcs;
   for (const BoundarySection& b : c.boundary_conditions) fe_bcs.push_back(fe_condition_of(b));
   const MaterialSection& m = c.material;

@@ -2,6 +2,10 @@ fdem_add_test(test_solver_run SOURCES test_coupled_bar_case.cpp test_remesh_even
               DEPS fdem_solver_run fdem_io)
 target_compile_definitions(test_solver_run PRIVATE FDEM_SOLVER_BIN="$<TARGET_FILE:solver>")
 add_dependencies(test_solver_run solver)
+# The run's memory estimate against the solver program's measured peak (docs/memory.md).
+fdem_add_test(test_memory_estimate SOURCES test_memory_estimate.cpp DEPS fdem_solver_run)
+target_compile_definitions(test_memory_estimate PRIVATE FDEM_SOLVER_BIN="$<TARGET_FILE:solver>")
+add_dependencies(test_memory_estimate solver)
 # The case file's declarations alone (no run): fast.
 fdem_add_test(test_case_file SOURCES test_case_file.cpp DEPS fdem_solver_run)
 
