@@ -120,7 +120,8 @@ double checked_cell_size(const CookConfig& config, const cooker::ShellGeometry& 
   // counts further on; no shell's units make such a radius meaningful.
   if (!std::isnormal(law.mean_volume()) || !std::isnormal(r_mean))
     throw_input("radius mean ", law.mean, ": a sphere's volume is not representable (",
-                law.mean_volume(), "); allowed: a mean radius between 1e-100 and 1e100 in the "
+                law.mean_volume(),
+                "); allowed: a mean radius between 1e-100 and 1e100 in the "
                 "shell's units");
   const double estimate = config.volume_fraction * geometry.volume() / law.mean_volume();
   if (estimate > double(config.max_particles))

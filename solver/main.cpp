@@ -48,7 +48,7 @@ struct RunArgs {
            "`solver resume <dir>` continues from the last one")
         .metavar("seconds");
     s.boolean("overwrite", &RunArgs::overwrite,
-           "remove a checkpoint of another case found in <dir> instead of refusing to run");
+              "remove a checkpoint of another case found in <dir> instead of refusing to run");
   }
 };
 
@@ -72,7 +72,7 @@ struct ResumeArgs {
            "simulated time between further checkpoints (0: none)")
         .metavar("seconds");
     s.boolean("overwrite", &ResumeArgs::overwrite,
-           "replace results.h5 of another case than the checkpoint's instead of refusing");
+              "replace results.h5 of another case than the checkpoint's instead of refusing");
   }
 };
 

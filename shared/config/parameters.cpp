@@ -585,8 +585,7 @@ std::size_t first_invalid_utf8(std::string_view s) {
     const auto c = static_cast<unsigned char>(s[i]);
     int more = 0; // continuation bytes
     if (c >= 0x80) more = (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xE ? 2 : (c >> 3) == 0x1E ? 3 : -1;
-    if (more < 0 || i + static_cast<std::size_t>(more) >= s.size() + (more == 0 ? 1 : 0))
-      return i;
+    if (more < 0 || i + static_cast<std::size_t>(more) >= s.size() + (more == 0 ? 1 : 0)) return i;
     std::uint32_t cp = more == 0 ? c : c & (0x3Fu >> more);
     for (int k = 1; k <= more; ++k) {
       const auto d = static_cast<unsigned char>(s[i + static_cast<std::size_t>(k)]);
@@ -605,12 +604,14 @@ void require_utf8(std::string_view text, const std::string& where, bool is_file)
   const std::size_t bad = first_invalid_utf8(text);
   if (bad == std::string_view::npos) return;
   char byte[8];
-  std::snprintf(byte, sizeof byte, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(text[bad])));
+  std::snprintf(byte, sizeof byte, "0x%02X",
+                static_cast<unsigned>(static_cast<unsigned char>(text[bad])));
   std::string at = where;
   if (is_file) {
     const std::size_t nl = text.substr(0, bad).rfind('\n');
     const std::size_t column = bad - (nl == std::string_view::npos ? 0 : nl + 1) + 1;
-    at += cat(":", 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(bad), '\n'),
+    at += cat(":",
+              1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(bad), '\n'),
               ":", column);
   }
   throw_input(at, ": not UTF-8 text (byte ", byte, "); case files and --set values must be UTF-8");

@@ -3,10 +3,10 @@
 #include "shared/util/error.hpp"
 
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fcntl.h>
-#include <csignal>
 #include <fstream>
 #include <string>
 #include <system_error>

@@ -103,7 +103,8 @@ std::string condensed(const std::string& message) {
   if (at == std::string::npos) return message;
   const std::size_t end = message.find('\'', at + key.size());
   std::string out = message.substr(0, message.find(':'));
-  out += ": " + message.substr(at + key.size(), end == std::string::npos ? end : end - at - key.size());
+  out += ": " +
+         message.substr(at + key.size(), end == std::string::npos ? end : end - at - key.size());
   if (const std::size_t e = message.find("errno = "); e != std::string::npos)
     out += " (errno " + message.substr(e + 8, message.find(',', e) - e - 8) + ")";
   return out;
@@ -235,7 +236,7 @@ struct File::Impl {
     const auto length = static_cast<off_t>(eoa + bytes + margin);
     // A reservation that keeps the size is not held to the file-size limit; writes are.
     if (rlimit lim{}; ::getrlimit(RLIMIT_FSIZE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY &&
-        static_cast<std::uint64_t>(length) > lim.rlim_cur)
+                      static_cast<std::uint64_t>(length) > lim.rlim_cur)
       throw_runtime(name, ": the next write would take the file to about ", length,
                     " bytes, past the file-size limit of ", lim.rlim_cur,
                     " bytes (ulimit -f): ", std::strerror(EFBIG), " (errno ", EFBIG, ")");
@@ -248,8 +249,8 @@ struct File::Impl {
       reserve_unsupported = true;
       return;
     }
-    throw_runtime(name, ": cannot reserve ", bytes + margin, " bytes for the next write: ",
-                  std::strerror(err), " (errno ", err, ")");
+    throw_runtime(name, ": cannot reserve ", bytes + margin,
+                  " bytes for the next write: ", std::strerror(err), " (errno ", err, ")");
   }
   bool reserve_unsupported = false;
   off_t reserved_end = 0;

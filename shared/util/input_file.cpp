@@ -25,8 +25,7 @@ void require_regular_file(const std::filesystem::path& file, std::string_view wh
   struct stat st {};
   if (::stat(file.c_str(), &st) != 0) {
     const int err = errno;
-    if (err == ENOENT)
-      throw_input(file.string(), ": no such file (the ", what, ")");
+    if (err == ENOENT) throw_input(file.string(), ": no such file (the ", what, ")");
     throw_input(file.string(), ": cannot use it as the ", what, " (", std::strerror(err), ")");
   }
   if (!S_ISREG(st.st_mode))
@@ -35,7 +34,8 @@ void require_regular_file(const std::filesystem::path& file, std::string_view wh
 }
 
 bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
-  struct stat sa {}, sb {};
+  struct stat sa {
+  }, sb{};
   if (::stat(a.c_str(), &sa) != 0 || ::stat(b.c_str(), &sb) != 0) return false;
   return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }

@@ -1,6 +1,5 @@
 #include "shared/util/stop_request.hpp"
 
-
 namespace fdem {
 
 namespace {

@@ -22,7 +22,8 @@ public:
   static const char* name(int signal);
 
 private:
-  struct sigaction old_int_ {}, old_term_ {};
+  struct sigaction old_int_ {
+  }, old_term_{};
 };
 
 } // namespace fdem

@@ -36,7 +36,8 @@ inline void warn_if_oversubscribed(Index requested) {
   if (requested > procs)
     log::warn("--threads ", requested, " is more than the ", procs,
               " processors of this machine: threads will wait for each other (much slower, same "
-              "results); use at most ", procs);
+              "results); use at most ",
+              procs);
 }
 
 // OpenMP's thread count less the 1-minute load average (rounded), at least 1.

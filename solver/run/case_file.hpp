@@ -69,7 +69,7 @@ struct MaterialSection {
 
 struct TimeSection {
   double end_time = 0;
-  double safety = 0.5; // dt = safety × min(dt_FE, dt_DE)
+  double safety = 0.5;                    // dt = safety × min(dt_FE, dt_DE)
   std::int64_t max_steps = 1'000'000'000; // a run that would need more is refused
   static void declare(Section<TimeSection>& s);
 };

@@ -74,7 +74,8 @@ OutputLock::OutputLock(const fs::path& dir) {
        {"results.h5", "results.xdmf", "summary.json", "checkpoint.h5", "last_good.h5"}) {
     const int removed = remove_stale_temporaries(dir / name);
     if (removed > 0)
-      log::info("removed ", removed, " temporary file(s) of ", name, " left by a run that was killed");
+      log::info("removed ", removed, " temporary file(s) of ", name,
+                " left by a run that was killed");
   }
 }
 
@@ -95,9 +96,9 @@ void clear_stale_checkpoints(const fs::path& dir, const std::string& config, boo
     }
     if (theirs != config && !overwrite)
       throw_input(file.string(),
-                  why.empty() ? cat(" is the checkpoint of another case (", described(theirs, config),
-                                    ")")
-                              : cat(" cannot be read (", why, ")"),
+                  why.empty()
+                      ? cat(" is the checkpoint of another case (", described(theirs, config), ")")
+                      : cat(" cannot be read (", why, ")"),
                   ": a run here would leave it beside results it does not belong to, and "
                   "`solver resume` would replace them; choose another output directory, or "
                   "pass --overwrite to remove it");

@@ -255,8 +255,8 @@ CheckpointHeader TimeLoop::header() const {
 void TimeLoop::check_step_count(double from) const {
   const double steps = (cf_.time.end_time - from) / ls_.dt;
   if (steps > static_cast<double>(cf_.time.max_steps))
-    throw_input("time: the run needs about ", steps, " steps (end_time ", cf_.time.end_time,
-                " s", from > 0 ? cat(" from t = ", from, " s") : std::string(), ", dt = ", ls_.dt,
+    throw_input("time: the run needs about ", steps, " steps (end_time ", cf_.time.end_time, " s",
+                from > 0 ? cat(" from t = ", from, " s") : std::string(), ", dt = ", ls_.dt,
                 " s: FE bound ", sim_.dt_fe(), " s, DE bound ", sim_.dt_de(),
                 " s), more than time.max_steps = ", cf_.time.max_steps,
                 "; check end_time and the material, or raise time.max_steps");
@@ -265,12 +265,12 @@ void TimeLoop::check_step_count(double from) const {
 // Between two steps, where the state is whole: a checkpoint if the run writes them, then
 // the exit a shell expects for the signal (no results: the run did not finish).
 void TimeLoop::stop_on(int signal) {
-  std::string what = cat(StopRequest::name(signal), " at t = ", sim_.time(), " s (step ", ls_.steps,
-                         ")");
+  std::string what =
+      cat(StopRequest::name(signal), " at t = ", sim_.time(), " s (step ", ls_.steps, ")");
   if (ls_.checkpoint_every > 0) {
     write_checkpoint(checkpoint_path(options_.output), header(), snapshot(), *writer_);
-    what += cat("; checkpoint written: continue with `solver resume ", options_.output.string(),
-                "`");
+    what +=
+        cat("; checkpoint written: continue with `solver resume ", options_.output.string(), "`");
   } else {
     what += "; no checkpoint (a run started with --checkpoint-every T can be resumed)";
   }
@@ -390,9 +390,9 @@ void TimeLoop::run() {
       ScopedTimer t(checkpoint_seconds_);
       // The next multiple of the interval past now, computed rather than stepped to, so an
       // interval far below the time's resolution still moves on.
-      ls_.next_checkpoint = std::max(
-          std::nextafter(sim_.time(), std::numeric_limits<double>::infinity()),
-          ls_.checkpoint_every * (std::floor(sim_.time() / ls_.checkpoint_every) + 1.0));
+      ls_.next_checkpoint =
+          std::max(std::nextafter(sim_.time(), std::numeric_limits<double>::infinity()),
+                   ls_.checkpoint_every * (std::floor(sim_.time() / ls_.checkpoint_every) + 1.0));
       write_checkpoint(checkpoint_path(options_.output), header(), snapshot(), *writer_);
     }
     bar.update(static_cast<std::int64_t>(1000.0 * sim_.time() / end_time));

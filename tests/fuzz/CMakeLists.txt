@@ -22,6 +22,12 @@ if(FDEM_BUILD_TESTS)
     FDEM_SOLVER_BIN="$<TARGET_FILE:solver>"
     FDEM_CALIBRATE_BIN="$<TARGET_FILE:calibrate>")
   add_dependencies(test_malformed_cli cooker solver calibrate)
+  # Faults produced for real against the programs (docs/reliability.md).
+  fdem_add_test(test_faults SOURCES test_faults.cpp)
+  target_compile_definitions(test_faults PRIVATE
+    FDEM_COOKER_BIN="$<TARGET_FILE:cooker>"
+    FDEM_SOLVER_BIN="$<TARGET_FILE:solver>")
+  add_dependencies(test_faults cooker solver)
 endif()
 
 if(FDEM_FUZZ)

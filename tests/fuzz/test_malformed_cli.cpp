@@ -3,6 +3,7 @@
 // estimate, for a request that would not fit), and no output file left behind.
 // Run with FDEM_LOG_LEVEL=error so that the error line is all stderr holds.
 
+#include "program_run.hpp"
 #include "scratch_files.hpp"
 
 #include <gtest/gtest.h>
@@ -27,7 +28,10 @@ namespace {
 const fs::path kFuzz = FDEM_FUZZ_DIR;
 const fs::path kData = FDEM_DATA_DIR;
 
+using fdem::test::expect_refused;
+using fdem::test::Outcome;
 using fdem::test::read_bytes;
+using fdem::test::run;
 using fdem::test::scratch;
 using fdem::test::write_bytes;
 
@@ -36,44 +40,6 @@ std::string garbage(std::size_t n, unsigned seed) {
   std::string s(n, '\0');
   for (char& c : s) c = static_cast<char>(rng() & 0xff);
   return s;
-}
-
-struct Outcome {
-  int exit_code = -1;
-  std::vector<std::string> lines; // of stderr
-  double seconds = 0;
-  std::string text() const {
-    std::string t;
-    for (const auto& l : lines) t += l + "\n";
-    return t;
-  }
-};
-
-Outcome run(const std::string& program, const std::string& args, const std::string& env = "") {
-  const fs::path err = scratch("stderr.txt");
-  const std::string cmd = "FDEM_LOG_LEVEL=error " + env + " " + program + " " + args +
-                          " > /dev/null 2> " + err.string();
-  const auto t0 = std::chrono::steady_clock::now();
-  const int status = std::system(cmd.c_str());
-  Outcome o;
-  o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::istringstream in(read_bytes(err));
-  for (std::string line; std::getline(in, line);) o.lines.push_back(line);
-  return o;
-}
-
-// Exit 2 and exactly one stderr line, "<program>: error: ..." containing
-// every one of `needles`.
-void expect_refused(const Outcome& o, const std::string& program,
-                    const std::vector<std::string>& needles, const std::string& what) {
-  EXPECT_EQ(o.exit_code, 2) << what << "\n" << o.text();
-  ASSERT_EQ(o.lines.size(), 1u) << what << ": expected one line on stderr, got\n" << o.text();
-  const std::string& line = o.lines.front();
-  EXPECT_EQ(line.rfind(fs::path(program).filename().string() + ": error: ", 0), 0u)
-      << what << ": " << line;
-  for (const std::string& n : needles)
-    EXPECT_NE(line.find(n), std::string::npos) << what << ": no '" << n << "' in: " << line;
 }
 
 // As in test_malformed_inputs.cpp: *hdf5_bug* regressions trip memory bugs
