@@ -5,12 +5,12 @@
 //
 // Frames go to `<out>/results.h5.partial` as they come, so a long run does not keep them
 // in memory; history and events are kept in memory (they are small) and written by
-// finish(), which then renames the file over results.h5 (synced, as write_atomically
-// does) and writes the .xdmf and summary.json, each atomically, in that order.
-// Opening a writer removes only a stale .partial: results of a previous run in the same
-// directory stay untouched until finish() replaces them, so a run that stops or fails
-// before finish() leaves the previous complete results intact (and its own .partial,
-// for inspection, removed by the next writer opened on the directory).
+// finish(), which then writes the .xdmf and summary.json to temporaries and replaces the
+// three files together once all are complete (write_atomically_together), so a full disk
+// leaves the previous results as they were. Opening a writer removes only a stale
+// .partial (of a killed run): results of a previous run in the same directory stay
+// untouched until finish() replaces them. A writer destroyed unfinished (the run failed
+// or stopped) removes its own .partial.
 //
 // Layout of results.h5 (docs/results_format.md has the full table):
 //   attributes on /:            version, config (resolved case file, YAML text), seed,
