@@ -264,6 +264,7 @@ TEST(Faults, AnInitialVelocityIsEnergyThatWentInNotADivergence) {
 
 TEST(Faults, RunawayStepCountsAreRefusedAtOnce) {
   const fs::path out = scratch("out");
+  fs::remove_all(out);
   const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
       {"--checkpoint-every 3e-250", {"--checkpoint-every", "shorter than the time step"}},
       {"--set time.end_time=4e222", {"time.max_steps"}},
@@ -313,6 +314,7 @@ TEST(Faults, OutputPathsThatCannotBeCreatedSayWhy) {
 
 TEST(Faults, BadNumbersAndTextAreRefusedWithWhatIsAllowed) {
   const fs::path out = scratch("out");
+  fs::remove_all(out);
   expect_refused(
       run(kSolver, "run " + kBar + " -o " + out.string() + " --set material.density=3e-290"),
       kSolver, {"no stable time step", "material.density"}, "density");

@@ -170,12 +170,13 @@ TEST(ResourceGuard, SolverRefusesAMeshThatExceedsTheMemoryBudget) {
   const fs::path case_file = write_bytes("big_mesh_case.yaml", kCase);
   const fs::path out = scratch("big_mesh_out");
   fs::remove_all(out);
-  // 100^3 H8 fit the cell cap but not a 10 MB budget (about 1e8 bytes).
+  // 100^3 H8 fit the cell cap but not a 10 MB budget (about 1.8 GB with the run's FE state,
+  // docs/memory.md): refused from the cell counts, before the mesh is built.
   const Outcome o = run(kSolver,
                         "run " + case_file.string() + " -o " + out.string() +
                             " --set 'mesh.cells=[100, 100, 100]'",
                         "FDEM_MEMORY_LIMIT=10M");
-  expect_refused(o, kSolver, {"needs about", "100 × 100 × 100 cells", "(FDEM_MEMORY_LIMIT)"},
+  expect_refused(o, kSolver, {"needs about", "1000000 H8 elements", "(FDEM_MEMORY_LIMIT)"},
                  "mesh over budget");
   EXPECT_FALSE(fs::exists(out / "results.h5"));
 }
