@@ -5,6 +5,7 @@
 #include "calibrate/range_scan_cache.hpp"
 #include "calibrate/verification.hpp"
 #include "shared/config/cli.hpp"
+#include "shared/io/atomic_file.hpp"
 #include "shared/io/calibration_cache.hpp"
 #include "shared/util/error.hpp"
 #include "shared/util/log.hpp"
@@ -294,6 +295,7 @@ int run_calibrate(const CalibrateOptions& o, const std::string& resolved_config,
   const std::string key = calibration_key(recipe, o.nu_mu, o.E, o.nu);
   const ScopedTimer total;
   if (serve_cached(o, cache, key, out)) return exit_ok;
+  check_writable(o.cache); // before minutes of packing and fitting, not after
   const FitSetup setup = fit_setup(o);
 
   // Out of reach? Decided from the cached scan before any packing.

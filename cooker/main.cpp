@@ -8,6 +8,7 @@
 
 #include "cooker/cook.hpp"
 #include "shared/config/cli.hpp"
+#include "shared/io/atomic_file.hpp"
 #include "shared/io/packing.hpp"
 #include "shared/io/xdmf.hpp"
 #include "shared/mesh/shell.hpp"
@@ -110,15 +111,14 @@ int run(int argc, char** argv) {
   for (const auto& line : cli.echo()) fdem::log::info(line);
 
   const std::filesystem::path output(opt.output);
-  const std::filesystem::path dir = output.has_parent_path() ? output.parent_path() : ".";
-  if (!std::filesystem::is_directory(dir))
-    fdem::throw_input("--output ", opt.output, ": directory ", dir.string(), " does not exist");
   fdem::require_regular_file(opt.shell, "shell (--shell)");
   std::filesystem::path xdmf = output;
   xdmf.replace_extension(".xdmf");
   if (fdem::same_file(output, opt.shell) || (opt.xdmf && fdem::same_file(xdmf, opt.shell)))
     fdem::throw_input("--output ", opt.output, ": it is the input shell ", opt.shell,
                       " (or its .xdmf would be); write the packing to another file (.h5)");
+  fdem::check_writable(output);
+  if (opt.xdmf) fdem::check_writable(xdmf);
 
   fdem::ShellReport shell_report;
   const fdem::Shell shell = fdem::read_shell(opt.shell, &shell_report);

@@ -41,6 +41,21 @@ fs::path temporary_path_for(const fs::path& target) {
   return tmp;
 }
 
+void check_writable(const fs::path& target) {
+  std::error_code ec;
+  if (fs::is_directory(target, ec))
+    throw_input("cannot write ", target.string(), ": it is a directory");
+  const fs::path tmp = temporary_path_for(target);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    const int err = errno;
+    if (err == EEXIST) return; // our own temporary: the directory is writable
+    throw_input("cannot write ", target.string(), ": ", std::strerror(err));
+  }
+  ::close(fd);
+  fs::remove(tmp, ec);
+}
+
 int remove_stale_temporaries(const fs::path& target) {
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   const std::string prefix = target.filename().string() + ".tmp-";

@@ -42,6 +42,11 @@ struct AtomicWrite {
 };
 void write_atomically_together(std::span<const AtomicWrite> files);
 
+// Before long work whose result goes to `target`: InputError with the system's reason
+// (no such directory, not a directory, permission denied, file name too long) unless a
+// temporary beside it can be created. Nothing is left behind.
+void check_writable(const std::filesystem::path& target);
+
 // Removes the temporaries of `target` (<file>.tmp-<pid>) left by processes that no longer
 // run (killed mid-write); those of live processes are theirs. Returns how many it removed.
 int remove_stale_temporaries(const std::filesystem::path& target);

@@ -310,6 +310,13 @@ TEST(Faults, OutputPathsThatCannotBeCreatedSayWhy) {
   const std::string long_name(280, 'q');
   expect_refused(run(kSolver, "run " + kBar + " -o " + scratch(long_name).string()), kSolver,
                  {"File name too long"}, "long name");
+  // The cooker checks its output before it packs.
+  const std::string cook = " --shell " + (kData / "shells" / "bracket.stl").string() +
+                           " --radius-mean 1e-4 --radius-spread 0.25 --seed 2 --quality-samples 0";
+  const Outcome under_file = run(kCooker, cook + " -o " + (file / "p.h5").string());
+  expect_refused(under_file, kCooker, {"cannot write", "Not a directory"}, "cooker under a file");
+  expect_refused(run(kCooker, cook + " -o " + scratch(long_name + ".h5").string()), kCooker,
+                 {"File name too long"}, "cooker long name");
 }
 
 TEST(Faults, BadNumbersAndTextAreRefusedWithWhatIsAllowed) {
