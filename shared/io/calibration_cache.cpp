@@ -4,7 +4,9 @@
 #include "shared/io/h5.hpp"
 #include "shared/io/text.hpp"
 #include "shared/util/error.hpp"
+#include "shared/util/log.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -48,6 +50,9 @@ bool poisson(double v) {
 h5::File open_cache(const fs::path& file, bool writable) {
   h5::File f = writable ? h5::File::open_rw(file) : h5::File::open_read(file);
   const std::string name = file.string();
+  // Before the format is believed. A root without a seal is a cache from before the
+  // checksums (calibration_cache.hpp): accepted, its entries warn one by one.
+  (void)f.verify_attributes("/");
   if (f.has_attribute("/", "format")) {
     if (f.attribute_class("/", "format") != h5::ElementClass::string ||
         f.read_attribute_string("/", "format") != format_name)
@@ -69,8 +74,46 @@ h5::File open_cache(const fs::path& file, bool writable) {
   return f;
 }
 
+constexpr const char* keys_attribute = "entry_keys";
+
+// The entry groups there are, sorted.
+std::vector<std::string> entry_groups(const h5::File& f) {
+  return f.exists("/entries") ? f.children("/entries") : std::vector<std::string>{};
+}
+
+// The keys as the sealed list on / has them (one per line), checked against the groups:
+// damage to the links of /entries would otherwise make an entry vanish quietly. A root
+// without the list is from before it: the groups are the keys.
+std::vector<std::string> listed_keys(const h5::File& f) {
+  std::vector<std::string> groups = entry_groups(f);
+  if (!f.has_attribute("/", keys_attribute)) return groups;
+  std::vector<std::string> listed;
+  const std::string text = f.read_attribute_string("/", keys_attribute);
+  for (std::size_t start = 0; start < text.size();) {
+    const std::size_t eol = text.find('\n', start);
+    listed.push_back(text.substr(start, eol - start));
+    if (eol == std::string::npos) break;
+    start = eol + 1;
+  }
+  if (listed != groups)
+    throw_input(f.path().string(), ": the groups under /entries are not the entries listed in "
+                                   "attribute entry_keys of / (the file was changed or damaged "
+                                   "after it was written)");
+  return listed;
+}
+
+std::string keys_text(const std::vector<std::string>& keys) {
+  std::string text;
+  for (const std::string& k : keys) text += (text.empty() ? "" : "\n") + k;
+  return text;
+}
+
 CalibrationEntry read_entry(const h5::File& f, const std::string& key) {
   const std::string g = entry_group(key);
+  if (!f.verify_attributes(g))
+    log::warn(f.path().string(), ": entry ", key,
+              " has no checksum (calibrated before checksums were kept): its values cannot be "
+              "checked for damage");
   CalibrationEntry e;
   e.key = f.read_attribute_string(g, "key");
   e.recipe.name = f.read_attribute_string(g, "recipe_name");
@@ -133,6 +176,7 @@ void write_entry(h5::File& f, const CalibrationEntry& e) {
   f.write_attribute(g, "version", e.version);
   f.write_attribute(g, "config", e.config);
   f.write_attribute(g, "created", e.created);
+  f.seal_attributes(g);
 }
 
 } // namespace
@@ -228,8 +272,7 @@ std::vector<std::string> CalibrationCache::keys() const {
   std::error_code ec;
   if (!fs::exists(path_, ec)) return {};
   const h5::File f = open_cache(path_, false);
-  if (!f.exists("/entries")) return {};
-  return f.children("/entries");
+  return listed_keys(f);
 }
 
 std::optional<CalibrationEntry> CalibrationCache::find(const std::string& key) const {
@@ -239,7 +282,8 @@ std::optional<CalibrationEntry> CalibrationCache::find(const std::string& key) c
   std::error_code ec;
   if (!fs::exists(path_, ec)) return std::nullopt;
   const h5::File f = open_cache(path_, false);
-  if (!f.is_group(entry_group(key))) return std::nullopt;
+  const std::vector<std::string> keys = listed_keys(f);
+  if (!std::binary_search(keys.begin(), keys.end(), key)) return std::nullopt;
   CalibrationEntry e = read_entry(f, key);
   if (e.key != key)
     throw_input(path_.string(), ": entry ", key, ": attribute key is '", e.key,
@@ -271,6 +315,8 @@ void CalibrationCache::put(CalibrationEntry entry) {
     f.write_attribute("/", "format_version", format_version);
     f.create_group("/entries");
     write_entry(f, entry);
+    f.write_attribute("/", keys_attribute, keys_text(f.children("/entries")));
+    f.seal_attributes("/");
     f.close();
   });
 }

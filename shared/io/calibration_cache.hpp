@@ -5,14 +5,27 @@
 // reads it and never re-calibrates.
 //
 // Layout:
-//   attributes on /:  format = "fdem calibration cache", format_version = 2
+//   attributes on /:  format = "fdem calibration cache", format_version = 2,
+//                     entry_keys (the keys of /entries, sorted, one per line),
+//                     attributes_crc32
 //   /entries/<key>/   a group whose attributes are the entry's fields:
 //     key, recipe_name, recipe_radius_distribution, recipe_radius_spread,
 //     recipe_coordination_target, recipe_coordination_scope,
 //     recipe_cooker_version, nu_mu, E_target, nu_target, E_mu, r_mu, E, nu,
 //     E_spread, nu_spread, bond_gap_factor, bond_gap_factor_spread,
 //     failure_strain, tensile_strength_target, n_particles, n_seeds,
-//     block_size (3 doubles), version, config, created
+//     block_size (3 doubles), version, config, created, attributes_crc32
+//   attributes_crc32 on / and on each entry is the seal of the others
+//   (h5::File::seal_attributes, docs/reliability.md).
+//
+// Checksums: a flipped bit in a stored value of an entry (E_mu, r_mu, ...) or of the
+// root is an InputError naming the file, the entry's group and the attribute, checked
+// by find() each time it reads an entry; entry groups that are not the ones entry_keys
+// lists (a damaged link makes an entry vanish) are an InputError of keys() and find(). Entries and
+// roots without a seal were written before the checksums: they are used as before, each entry read
+// with a warning that it cannot be checked (a calibration takes hours; such an entry becomes sealed
+// when calibrate writes it again). data/calibrations.h5 was rewritten through this reader and
+// writer (values unchanged) when the checksums came, so it is sealed.
 //
 // Format 1 (before the coordination scope and the bond gap factor) is refused
 // as a whole with a message saying so: its entries were packed with the mean

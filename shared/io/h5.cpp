@@ -4,8 +4,10 @@
 #include "shared/util/error.hpp"
 
 #include <H5Cpp.h>
+#include <boost/crc.hpp>
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <optional>
@@ -76,6 +78,25 @@ std::string stack_detail() {
   return inner.empty() ? "no detail from HDF5" : inner;
 }
 
+herr_t any_error(unsigned, const H5E_error2_t* err, void* client) {
+  auto* out = static_cast<std::vector<std::string>*>(client);
+  if (err->desc != nullptr) out->emplace_back(err->desc);
+  return 0;
+}
+
+// Whether the failure on HDF5's error stack is a Fletcher32 mismatch: the filter
+// reports it as "data error detected by Fletcher32 checksum", below the pipeline's
+// and the read's more general messages. Same caveat as stack_detail.
+bool checksum_failed() {
+  std::vector<std::string> all;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, any_error, &all);
+  return std::any_of(all.begin(), all.end(), [](const std::string& d) {
+    return d.find("Fletcher32") != std::string::npos;
+  });
+}
+
+constexpr const char* changed_or_damaged = "(the file was changed or damaged after it was written)";
+
 std::string detail(const H5::Exception& e) {
   std::string inner;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_error, &inner);
@@ -141,6 +162,12 @@ void untime(hid_t plist) {
 H5::FileCreatPropList untimed_file_plist() { // the root group's times
   H5::FileCreatPropList p;
   untime(p.getId());
+  // Every dataset is chunked (for its checksum) and most have one chunk, yet each gets
+  // a B-tree node sized for 2k chunks: 2 KiB with HDF5's k = 32, which doubled a small
+  // checkpoint. With k = 4 the node is about 300 bytes, and a dataset of 1000 chunks
+  // (1 GiB) is still found in four levels.
+  if (H5Pset_istore_k(p.getId(), 4) < 0)
+    throw RuntimeError(cat("HDF5: cannot set the chunk index size: ", stack_detail()));
   return p;
 }
 H5::DSetCreatPropList untimed_dataset_plist() {
@@ -148,6 +175,48 @@ H5::DSetCreatPropList untimed_dataset_plist() {
   untime(p.getId());
   return p;
 }
+
+// Chunks of whole rows up to about 1 MiB: one chunk for all but large datasets (their
+// B-tree index stays one node), and a damaged chunk costs at most that much data. The
+// shape depends on the extent and element size only, so identical writes give
+// identical files.
+std::vector<hsize_t> chunk_shape(const std::vector<hsize_t>& extent, std::size_t element_bytes) {
+  constexpr hsize_t target = hsize_t(1) << 20;
+  hsize_t row = element_bytes;
+  for (std::size_t k = 1; k < extent.size(); ++k) row *= extent[k];
+  std::vector<hsize_t> chunk = extent;
+  chunk[0] = std::clamp<hsize_t>(target / std::max<hsize_t>(row, 1), 1, extent[0]);
+  return chunk;
+}
+
+bool has_fletcher32(hid_t dataset) {
+  const hid_t dcpl = H5Dget_create_plist(dataset);
+  if (dcpl < 0) return false;
+  bool found = false;
+  const int n = H5Pget_nfilters(dcpl);
+  for (int i = 0; i < n && !found; ++i) {
+    unsigned flags = 0;
+    std::size_t nelmts = 0;
+    unsigned config = 0;
+    found = H5Pget_filter2(dcpl, static_cast<unsigned>(i), &flags, &nelmts, nullptr, 0, nullptr,
+                           &config) == H5Z_FILTER_FLETCHER32;
+  }
+  H5Pclose(dcpl);
+  return found;
+}
+
+void crc_number(boost::crc_32_type& crc, std::uint64_t v) {
+  for (int b = 0; b < 8; ++b) crc.process_byte(static_cast<unsigned char>(v >> (8 * b)));
+}
+
+// Closes an HDF5 identifier at the end of a scope.
+struct Id {
+  hid_t id;
+  herr_t (*close)(hid_t);
+  ~Id() {
+    if (id >= 0) close(id);
+  }
+};
 
 H5::StrType utf8_string_type() {
   H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
@@ -161,6 +230,16 @@ struct File::Impl {
   fs::path path;
   std::string name; // as the user gave it, for messages
   H5::H5File file;
+  bool require_checksums = false;
+
+  // H5Dread through the C API: the error stack must be examined before anything
+  // else calls HDF5 (closing the dataset, as leaving a C++ scope does, clears it).
+  void read_dataset(hid_t dataset, hid_t memory_type, void* out, const std::string& p) const {
+    if (H5Dread(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) >= 0) return;
+    if (checksum_failed())
+      throw_input(name, ": dataset ", p, " fails its checksum ", changed_or_damaged);
+    throw_input(name, ": cannot read dataset ", p, ": ", stack_detail());
+  }
 
   [[noreturn]] void fail_read(const std::string& what, const H5::Exception& e) const {
     throw InputError(cat(name, ": cannot read ", what, ": ", detail(e)));
@@ -255,6 +334,99 @@ struct File::Impl {
       throw_input(name, ": attribute ", attr, " of ", normalize(object), " has ", n,
                   " values, expected one");
     return a;
+  }
+
+  // The CRC-32 of one attribute as File::seal_attributes describes it. The value bytes
+  // are read in the attribute's own stored type, so no conversion touches them.
+  std::uint32_t attribute_crc(hid_t object, const std::string& object_path,
+                              const std::string& attr) const {
+    const std::string where = cat("attribute ", attr, " of ", object_path);
+    const Id a{H5Aopen(object, attr.c_str(), H5P_DEFAULT), H5Aclose};
+    const Id type{a.id < 0 ? H5I_INVALID_HID : H5Aget_type(a.id), H5Tclose};
+    const Id space{a.id < 0 ? H5I_INVALID_HID : H5Aget_space(a.id), H5Sclose};
+    if (type.id < 0 || space.id < 0)
+      throw_input(name, ": cannot read ", where, ": ", stack_detail());
+    boost::crc_32_type crc;
+    crc.process_bytes(attr.data(), attr.size());
+    crc.process_byte(0);
+    const H5T_class_t cls = H5Tget_class(type.id);
+    const std::size_t size = H5Tget_size(type.id);
+    const int rank = H5Sget_simple_extent_ndims(space.id);
+    std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(rank, 0)));
+    if (rank > 0) H5Sget_simple_extent_dims(space.id, dims.data(), nullptr);
+    const hssize_t points = H5Sget_simple_extent_npoints(space.id);
+    if (rank < 0 || points < 0) throw_input(name, ": cannot read ", where, ": ", stack_detail());
+    // The whole stored type (byte order and sign included), since HDF5 converts values
+    // by it: a damaged type changes what is read without changing the stored bytes.
+    std::size_t encoded = 0;
+    if (H5Tencode(type.id, nullptr, &encoded) < 0)
+      throw_input(name, ": cannot read ", where, ": ", stack_detail());
+    std::vector<unsigned char> type_bytes(encoded);
+    if (H5Tencode(type.id, type_bytes.data(), &encoded) < 0)
+      throw_input(name, ": cannot read ", where, ": ", stack_detail());
+    crc.process_bytes(type_bytes.data(), type_bytes.size());
+    crc_number(crc, static_cast<std::uint64_t>(cls));
+    crc_number(crc, size);
+    crc_number(crc, static_cast<std::uint64_t>(rank));
+    for (const hsize_t d : dims) crc_number(crc, d);
+    const auto n = static_cast<std::size_t>(points);
+    if (n == 0) return crc.checksum();
+    if (cls == H5T_STRING && H5Tis_variable_str(type.id) > 0) {
+      std::vector<char*> strings(n, nullptr);
+      if (H5Aread(a.id, type.id, strings.data()) < 0)
+        throw_input(name, ": cannot read ", where, ": ", stack_detail());
+      for (char* str : strings) {
+        const std::size_t len = str ? std::strlen(str) : 0;
+        crc_number(crc, len);
+        if (len > 0) crc.process_bytes(str, len);
+      }
+      H5Dvlen_reclaim(type.id, space.id, H5P_DEFAULT, strings.data());
+    } else if (H5Tdetect_class(type.id, H5T_VLEN) == 0 &&
+               H5Tdetect_class(type.id, H5T_REFERENCE) == 0) {
+      std::vector<unsigned char> bytes(n * size);
+      if (H5Aread(a.id, type.id, bytes.data()) < 0)
+        throw_input(name, ": cannot read ", where, ": ", stack_detail());
+      crc.process_bytes(bytes.data(), bytes.size());
+    } else {
+      throw_input(name, ": ", where, " is of a type the attribute checksum does not cover");
+    }
+    return crc.checksum();
+  }
+
+  // Names of the attributes the seal covers (all but the seal), sorted.
+  std::vector<std::string> sealed_names(Object& o, const std::string& object_path) const {
+    std::vector<std::string> names;
+    try {
+      const int n = o->getNumAttrs();
+      for (int i = 0; i < n; ++i) {
+        std::string a = o->openAttribute(static_cast<unsigned>(i)).getName();
+        if (a != attributes_checksum) names.push_back(std::move(a));
+      }
+    } catch (const H5::Exception& e) {
+      fail_read(cat("attributes of ", object_path), e);
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  static std::uint32_t names_crc(const std::vector<std::string>& names) {
+    boost::crc_32_type crc;
+    for (const std::string& n : names) {
+      crc.process_bytes(n.data(), n.size());
+      crc.process_byte(0);
+    }
+    return crc.checksum();
+  }
+
+  // The seal's values for the object's attributes as they are now.
+  std::vector<std::uint32_t> seal_of(const std::string& object_path) const {
+    Object o = open_object(object_path);
+    const std::vector<std::string> names = sealed_names(o, object_path);
+    std::vector<std::uint32_t> crcs;
+    crcs.reserve(names.size() + 1);
+    for (const std::string& a : names) crcs.push_back(attribute_crc(o->getId(), object_path, a));
+    crcs.push_back(names_crc(names));
+    return crcs;
   }
 
   // Replaces an existing attribute of that name.
@@ -451,7 +623,14 @@ void File::write_raw(const std::string& dataset, Kind kind, const void* data,
   if (const std::size_t slash = p.rfind('/'); slash > 0) create_group(p.substr(0, slash));
   try {
     const H5::DataSpace space(static_cast<int>(extent.size()), extent.data());
-    H5::DataSet ds = impl_->file.createDataSet(p, file_type(kind), space, untimed_dataset_plist());
+    H5::DSetCreatPropList plist = untimed_dataset_plist();
+    // The checksum needs chunked storage; an empty dataset has no data to check.
+    if (count > 0) {
+      const std::vector<hsize_t> chunk = chunk_shape(extent, file_type(kind).getSize());
+      plist.setChunk(static_cast<int>(chunk.size()), chunk.data());
+      plist.setFletcher32();
+    }
+    H5::DataSet ds = impl_->file.createDataSet(p, file_type(kind), space, plist);
     // HDF5 rejects a null buffer even for zero elements; the empty dataset is complete.
     if (count > 0) ds.write(data, memory_type(kind));
   } catch (const H5::Exception& e) {
@@ -524,13 +703,26 @@ void File::read_raw(const std::string& dataset, Kind kind, void* out, Index coun
   const std::string p = normalize(dataset);
   try {
     const H5::DataSet ds = impl_->file.openDataSet(p);
+    if (impl_->require_checksums && !has_fletcher32(ds.getId()))
+      throw_input(impl_->name, ": dataset ", p,
+                  " carries no checksum, though every dataset of this file should ",
+                  changed_or_damaged);
+    // Fletcher32 covers the data, not the stored type HDF5 converts it by (a flipped
+    // byte-order bit would swap every value unnoticed): a file of ours holds exactly
+    // the types we write.
+    if (impl_->require_checksums && !(ds.getDataType() == file_type(kind)))
+      throw_input(impl_->name, ": dataset ", p, " is not stored as ",
+                  kind == Kind::float64 ? "little-endian float64"
+                  : kind == Kind::int64 ? "little-endian int64"
+                                        : "uint8",
+                  " as this file's writer stores it ", changed_or_damaged);
     if (kind != Kind::uint8) {
-      ds.read(out, memory_type(kind));
+      impl_->read_dataset(ds.getId(), memory_type(kind).getId(), out, p);
       return;
     }
     // Through int64 so that out-of-range values are reported, not clipped.
     std::vector<std::int64_t> wide(static_cast<std::size_t>(count));
-    ds.read(wide.data(), H5::PredType::NATIVE_INT64);
+    impl_->read_dataset(ds.getId(), H5::PredType::NATIVE_INT64.getId(), wide.data(), p);
     auto* bytes = static_cast<std::uint8_t*>(out);
     for (Index i = 0; i < count; ++i) {
       const std::int64_t v = wide[static_cast<std::size_t>(i)];
@@ -541,6 +733,120 @@ void File::read_raw(const std::string& dataset, Kind kind, void* out, Index coun
     }
   } catch (const H5::Exception& e) {
     impl_->fail_read(cat("dataset ", p), e);
+  }
+}
+
+void File::require_checksums() {
+  impl_->require_checksums = true;
+}
+
+bool File::has_checksum(const std::string& dataset) const {
+  const std::string p = normalize(dataset);
+  if (!is_dataset(p)) throw_input(impl_->name, ": dataset ", p, " is missing");
+  try {
+    return has_fletcher32(impl_->file.openDataSet(p).getId());
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(cat("dataset ", p), e);
+  }
+}
+
+void File::seal_attributes(const std::string& object) {
+  const std::string p = normalize(object);
+  std::vector<std::uint32_t> crcs;
+  try {
+    crcs = impl_->seal_of(p);
+  } catch (const InputError& e) {
+    // What we just wrote cannot be read back: a writing failure, not the user's file.
+    throw RuntimeError(e.what());
+  }
+  try {
+    const hsize_t n = crcs.size();
+    impl_->new_attribute(p, attributes_checksum, H5::PredType::STD_U32LE, H5::DataSpace(1, &n))
+        .write(H5::PredType::NATIVE_UINT32, crcs.data());
+  } catch (const H5::Exception& e) {
+    impl_->fail_write(cat("attribute ", attributes_checksum, " of ", p), e);
+  }
+}
+
+bool File::verify_attributes(const std::string& object) const {
+  const std::string p = normalize(object);
+  auto o = impl_->open_object(p);
+  const std::string where = cat("attribute ", attributes_checksum, " of ", p);
+  std::vector<std::uint32_t> stored;
+  try {
+    if (!o->attrExists(attributes_checksum)) return false;
+    const H5::Attribute a = o->openAttribute(attributes_checksum);
+    const H5::DataSpace space = a.getSpace();
+    if (a.getTypeClass() != H5T_INTEGER || a.getDataType().getSize() != 4 ||
+        space.getSimpleExtentNdims() != 1)
+      throw_input(impl_->name, ": ", where, " is not a list of CRC-32 values ", changed_or_damaged);
+    stored.resize(static_cast<std::size_t>(space.getSimpleExtentNpoints()));
+    if (!stored.empty()) a.read(H5::PredType::NATIVE_UINT32, stored.data());
+  } catch (const H5::Exception& e) {
+    impl_->fail_read(where, e);
+  }
+  const std::vector<std::string> names = impl_->sealed_names(o, p);
+  if (stored.size() != names.size() + 1 || stored.back() != Impl::names_crc(names))
+    throw_input(impl_->name, ": the attributes of ", p,
+                " fail their checksum: they are not the set of names that was sealed ",
+                changed_or_damaged);
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (impl_->attribute_crc(o->getId(), p, names[i]) != stored[i])
+      throw_input(impl_->name, ": attribute ", names[i], " of ", p, " fails its checksum ",
+                  changed_or_damaged);
+  return true;
+}
+
+void File::seal_tree(const std::string& group) {
+  const std::string g = normalize(group);
+  const auto seal_if_any = [&](const std::string& p) {
+    Impl::Object o = impl_->open_object(p);
+    if (!impl_->sealed_names(o, p).empty()) seal_attributes(p);
+  };
+  seal_if_any(g);
+  for (const std::string& child : children(g)) {
+    const std::string p = g == "/" ? "/" + child : g + "/" + child;
+    if (is_group(p))
+      seal_tree(p);
+    else
+      seal_if_any(p);
+  }
+}
+
+void File::verify_tree(const std::string& group, bool read_data) const {
+  const std::string g = normalize(group);
+  const auto check_attributes = [&](const std::string& p) {
+    Impl::Object o = impl_->open_object(p);
+    if (!verify_attributes(p) && !impl_->sealed_names(o, p).empty())
+      throw_input(impl_->name, ": the attributes of ", p, " carry no checksum, though they should ",
+                  changed_or_damaged);
+  };
+  check_attributes(g);
+  for (const std::string& child : children(g)) {
+    const std::string p = g == "/" ? "/" + child : g + "/" + child;
+    if (is_group(p)) {
+      verify_tree(p, read_data);
+      continue;
+    }
+    check_attributes(p);
+    try {
+      const H5::DataSet ds = impl_->file.openDataSet(p);
+      const hssize_t points = ds.getSpace().getSimpleExtentNpoints();
+      if (points <= 0) continue;
+      if (!has_fletcher32(ds.getId()))
+        throw_input(impl_->name, ": dataset ", p,
+                    " carries no checksum, though every dataset of this file should ",
+                    changed_or_damaged);
+      if (!read_data) continue;
+      // In its stored type: no conversion, just the filter pipeline that checks the sum.
+      // (Only numbers are written here; other kinds of data are left to their readers.)
+      const H5::DataType type = ds.getDataType();
+      if (type.detectClass(H5T_VLEN) || type.detectClass(H5T_STRING)) continue;
+      std::vector<unsigned char> bytes(static_cast<std::size_t>(points) * type.getSize());
+      impl_->read_dataset(ds.getId(), type.getId(), bytes.data(), p);
+    } catch (const H5::Exception& e) {
+      impl_->fail_read(cat("dataset ", p), e);
+    }
   }
 }
 

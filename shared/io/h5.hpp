@@ -17,6 +17,13 @@
 //   name, e.g. "pack.h5: dataset /bonds/pairs has shape (10,3), expected
 //   (M,2)". Failures while writing are RuntimeErrors. HDF5's own error-stack
 //   printing is switched off; the innermost HDF5 message is appended instead.
+// - Checksums (docs/reliability.md): every non-empty dataset is written chunked
+//   with HDF5's Fletcher32 filter, so HDF5 itself refuses to read a damaged
+//   chunk; that read is an InputError "<file>: dataset /x fails its checksum
+//   (...)". Attributes have no such filter: seal_attributes stores a CRC-32 of
+//   each attribute of an object (attribute `attributes_crc32`) and
+//   verify_attributes checks it. Which objects are sealed, and whether a file
+//   without checksums is accepted, is the business of each file type's reader.
 // - Not thread-safe (the Debian HDF5 is built without thread safety): use one
 //   File from one thread at a time, and no two threads inside HDF5 at once.
 
@@ -34,6 +41,9 @@
 #include <vector>
 
 namespace fdem::h5 {
+
+// The attribute in which seal_attributes stores its checksums.
+inline constexpr const char* attributes_checksum = "attributes_crc32";
 
 template <class T>
 using RowMatrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -139,6 +149,32 @@ public:
   template <class T, int Cols = Eigen::Dynamic>
   Eigen::Matrix<T, Eigen::Dynamic, Cols, Cols == 1 ? Eigen::ColMajor : Eigen::RowMajor>
   read_matrix(const std::string& dataset, const Dim& rows, const Dim& cols) const;
+
+  // --- checksums ---------------------------------------------------------------
+  // From now on, reading a non-empty dataset stored without the Fletcher32
+  // checksum is an InputError: in a file whose writer checksums everything, such
+  // a dataset was put there by something else.
+  void require_checksums();
+  // Whether a dataset is stored with the Fletcher32 checksum (false if empty).
+  bool has_checksum(const std::string& dataset) const;
+
+  // Stores the seal of the attributes of `object` (replacing an earlier one):
+  // call it after the object's last attribute is written. The seal is the
+  // attribute `attributes_crc32` (uint32, n + 1 values): the CRC-32 of each
+  // other attribute in name order (its name, type class, element size, shape
+  // and stored value bytes; strings by their characters), then the CRC-32 of
+  // the list of names, so that an attribute added, removed or renamed shows too.
+  void seal_attributes(const std::string& object);
+  // false if `object` has no seal; InputError naming the file, the object and
+  // the attribute if an attribute's value differs from what was sealed.
+  bool verify_attributes(const std::string& object) const;
+  // seal_attributes on `group` and every group and dataset below it that has
+  // attributes.
+  void seal_tree(const std::string& group);
+  // Everything seal_tree and the writer promise for `group` and below: every object
+  // with attributes sealed and verified, every non-empty dataset checksummed and, if
+  // read_data, read whole so that HDF5 checks its checksum. InputError otherwise.
+  void verify_tree(const std::string& group, bool read_data) const;
 
   // --- attributes of the group or dataset at `object` ("/" for the file) ----
   bool has_attribute(const std::string& object, const std::string& name) const;

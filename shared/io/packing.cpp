@@ -3,6 +3,7 @@
 #include "shared/io/atomic_file.hpp"
 #include "shared/io/h5.hpp"
 #include "shared/util/error.hpp"
+#include "shared/util/log.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -119,12 +120,20 @@ void write_packing(const std::filesystem::path& file, const Packing& packing) {
     f.write_attribute("/", "version", m.version);
     f.write_attribute("/", "config", m.config);
     for (const auto& [name, value] : m.quality) f.write_attribute("/", name, value);
+    f.seal_attributes("/");
     f.close();
   });
 }
 
 Packing read_packing(const std::filesystem::path& file) {
-  const h5::File f = h5::File::open_read(file);
+  h5::File f = h5::File::open_read(file);
+  // A sealed file was written with checksums throughout; a packing from before them
+  // (packing.hpp) is still read, as it was, but cannot be checked.
+  if (f.verify_attributes("/"))
+    f.require_checksums();
+  else
+    log::warn(file.string(), ": packing written without checksums (by an older cooker): its ",
+              "values cannot be checked for damage; cook it again to add them");
   Packing p;
   p.position = f.read_matrix<double, 3>("/particles/position", "N", 3);
   const Index n = p.position.rows();

@@ -9,7 +9,15 @@
 //   /shell/vertices         (V,3)
 //   /shell/triangles        (T,3) int64
 //   attributes on /: seed, radius_mean, radius_spread, volume_fraction,
-//                    coordination_mean, version, config (+ quality report)
+//                    coordination_mean, version, config (+ quality report),
+//                    attributes_crc32 (the seal of the others)
+//
+// Checksums (docs/reliability.md): every non-empty dataset carries HDF5's Fletcher32
+// checksum and the attributes on / are sealed (h5::File::seal_attributes). A flipped
+// bit in a stored value is an InputError naming the dataset or attribute. A packing
+// without the seal on / was written before the checksums: it is read as before, with a
+// warning that it cannot be checked (cooking takes minutes, so such files are not
+// refused); in a sealed packing a dataset without its checksum is refused.
 
 #include "shared/geometry/types.hpp"
 #include "shared/mesh/shell.hpp"

@@ -437,6 +437,10 @@ ResultsWriter::ResultsWriter(fs::path out_dir, ResultsMeta meta, const StateArch
     if (!frames_file.is_group(src))
       throw_input("checkpoint: frame ", index, " is missing from ", frames_file.path().string());
     w.file->copy_object(frames_file, src, frame_group(Index(index)));
+    // The checkpoint seals each frame's attributes (solver/run/checkpoint.hpp); results.h5
+    // holds the frames as an uninterrupted run writes them, without the seal.
+    if (w.file->has_attribute(frame_group(Index(index)), h5::attributes_checksum))
+      w.file->remove_attribute(frame_group(Index(index)), h5::attributes_checksum);
     w.frames.push_back(FrameInfo{f[0], static_cast<ElementType>(static_cast<int>(f[1])),
                                  f[2] != 0.0, f[3] != 0.0, f[4] != 0.0});
   }

@@ -15,7 +15,8 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* format_name = "fdem checkpoint";
-constexpr std::int64_t format_version = 1;
+// 2: checksums (Fletcher32 on every dataset, sealed attributes; see checkpoint.hpp).
+constexpr std::int64_t format_version = 2;
 
 // The test hook of the header: kill during the n-th checkpoint write.
 bool kill_now(std::int64_t written) {
@@ -128,6 +129,8 @@ void write_checkpoint(const fs::path& file, const CheckpointHeader& h, const Sta
       std::raise(SIGKILL);
     }
     writer.copy_frames(f, "/frames");
+    // Last, so that the seals cover every attribute written above.
+    f.seal_tree("/");
     f.close();
   });
   ++written;
@@ -138,13 +141,27 @@ Checkpoint read_checkpoint(const fs::path& file) {
     throw_input("no checkpoint ", file.string(), " (a run writes one with --checkpoint-every T)");
   Checkpoint c;
   c.file = std::make_shared<h5::File>(h5::File::open_read(file));
-  const h5::File& f = *c.file;
+  h5::File& f = *c.file;
+  // Before the header is believed: a damaged format or version would otherwise be
+  // reported as another file type. A checkpoint of format 1 has no seal and is refused
+  // below by its version.
+  const bool sealed = f.verify_attributes("/");
   if (!f.has_attribute("/", "format") || f.read_attribute_string("/", "format") != format_name)
     throw_input(file.string(), ": not an fdem checkpoint");
   if (f.read_attribute_int64("/", "format_version") != format_version)
     throw_input(file.string(), ": checkpoint format version ",
                 f.read_attribute_int64("/", "format_version"), " (this solver reads ",
                 format_version, ")");
+  if (!sealed)
+    throw_input(file.string(), ": the attributes of / carry no checksum, though a checkpoint of "
+                               "this format has one (the file was changed after it was written)");
+  f.require_checksums();
+  // The state is read whole below (each dataset's checksum checked as it is read); the
+  // frames are only copied into results.h5 by the resumed run, raw, so they are read
+  // here once for their checksums to be checked.
+  f.verify_tree("/state", false);
+  if (!f.is_group("/frames")) throw_input(file.string(), ": no /frames group");
+  f.verify_tree("/frames", true);
   c.header.version = f.read_attribute_string("/", "version");
   c.header.config = f.read_attribute_string("/", "config");
   c.header.case_dir = f.read_attribute_string("/", "case_dir");
@@ -152,7 +169,6 @@ Checkpoint read_checkpoint(const fs::path& file) {
   c.header.time = f.read_attribute_double("/", "time");
   c.header.step = f.read_attribute_int64("/", "step");
   c.state = read_archive(f, "/state");
-  if (!f.is_group("/frames")) throw_input(file.string(), ": no /frames group");
   return c;
 }
 

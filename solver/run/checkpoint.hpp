@@ -6,11 +6,17 @@
 // (Simulation::save_state: the coupled model's FE and DE state with broken beams, its
 // coupling and energy books, and the remesher's packing seed that drives every later event), the
 // time loop's counters and the results writer's history, events and frames so far. Layout:
-//   attributes on /:  format = "fdem checkpoint", format_version, version, config,
-//                     case_dir, seed, time, step
+//   attributes on /:  format = "fdem checkpoint", format_version = 2, version, config,
+//                     case_dir, seed, time, step, attributes_crc32
 //   /state/<entry>    one dataset per StateArchive entry (1-D; attribute `shape` unless
-//                     scalar, attribute `scalar` = 1 for scalars)
-//   /frames/<k>       the results' frames, copied
+//                     scalar, attribute `scalar` = 1 for scalars; attributes_crc32)
+//   /frames/<k>       the results' frames, copied (attributes time, attributes_crc32)
+// Checksums (docs/reliability.md): every non-empty dataset carries HDF5's Fletcher32
+// checksum and every object with attributes a seal of them (h5::File::seal_attributes).
+// read_checkpoint checks all of them, the frames' data included, before resuming: a
+// flipped bit anywhere in a stored value is an InputError naming the dataset or
+// attribute, never a resumed run with other results. Format 1 (before the checksums) is
+// refused by its version; rerun from the case file.
 // It is written through write_atomically: a kill at any moment leaves the previous
 // checkpoint (or none) in place, never a torn one. For the test of exactly that, the
 // environment variable FDEM_TEST_KILL_IN_CHECKPOINT=n makes the process SIGKILL itself in

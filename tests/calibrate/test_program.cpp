@@ -133,12 +133,16 @@ TEST_F(CalibrateProgram, CorruptedOrMismatchedEntriesAreRefused) {
   const CalibrateOptions o = small_options(*cache_);
   const std::string key = calibration_key(recipe_by_name("default"), o.nu_mu, o.E, o.nu);
   const std::string group = "/entries/" + key;
-  const auto damaged = [&](const std::string& name, const std::function<void(h5::File&)>& damage) {
+  // Written wrongly, not damaged afterwards: the entry is sealed again, so what refuses it
+  // is the check of its values behind the checksums (docs/reliability.md).
+  const auto damaged = [&](const std::string& name, const std::function<void(h5::File&)>& damage,
+                           bool reseal = true) {
     const fs::path copy = scratch(name);
     fs::copy_file(*cache_, copy);
     {
       h5::File f = h5::File::open_rw(copy);
       damage(f);
+      if (reseal) f.seal_attributes(group);
       f.close();
     }
     return copy;
@@ -165,10 +169,16 @@ TEST_F(CalibrateProgram, CorruptedOrMismatchedEntriesAreRefused) {
   }
   // A cache of format 1 (before the coordination scope and the bond gap factor) is refused as a
   // whole, with what to do, by every command.
-  const fs::path old = damaged("format1.h5", [&](h5::File& f) {
-    f.write_attribute("/", "format_version", std::int64_t{1});
-    f.remove_attribute(group, "bond_gap_factor");
-  });
+  const fs::path old = damaged(
+      "format1.h5",
+      [&](h5::File& f) {
+        f.write_attribute("/", "format_version", std::int64_t{1});
+        f.remove_attribute(group, "bond_gap_factor");
+        // Format 1 had no checksums.
+        f.remove_attribute("/", h5::attributes_checksum);
+        f.remove_attribute(group, h5::attributes_checksum);
+      },
+      false);
   for (const std::string& args :
        {std::string("--list"), "--show '" + key + "'", std::string("--E 2e11 --nu 0.3")}) {
     const ProgramRun run = run_program(args + " --cache " + old.string(), scratch("old.err"));

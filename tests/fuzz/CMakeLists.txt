@@ -10,8 +10,8 @@
 
 if(FDEM_BUILD_TESTS)
   fdem_add_test(test_malformed_inputs
-    SOURCES test_malformed_inputs.cpp ${PROJECT_SOURCE_DIR}/solver/run/case_file.cpp
-    DEPS fdem_mesh fdem_io fdem_config)
+    SOURCES test_malformed_inputs.cpp
+    DEPS fdem_solver_run fdem_mesh fdem_io fdem_config)
   target_compile_definitions(test_malformed_inputs
     PRIVATE FDEM_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
@@ -44,6 +44,9 @@ if(FDEM_FUZZ)
     SOURCES fuzz_case_file.cpp ${PROJECT_SOURCE_DIR}/solver/run/case_file.cpp
     DEPS fdem_config fdem_geometry)
   fdem_add_fuzzer(fuzz_packing SOURCES fuzz_packing.cpp DEPS fdem_io fdem_mesh)
+  fdem_add_fuzzer(fuzz_calibration_cache SOURCES fuzz_calibration_cache.cpp DEPS fdem_io)
+  fdem_add_fuzzer(fuzz_checkpoint SOURCES fuzz_checkpoint.cpp DEPS fdem_solver_run)
   add_custom_target(fuzzers DEPENDS fuzz_shell_stl fuzz_shell_obj fuzz_shell_off fuzz_gmsh
-                                    fuzz_case_file fuzz_packing)
+                                    fuzz_case_file fuzz_packing fuzz_calibration_cache
+                                    fuzz_checkpoint)
 endif()

@@ -11,11 +11,13 @@
 //   must be refused with an InputError whose message names the file.
 
 #include "shared/config/parameters.hpp"
+#include "shared/io/calibration_cache.hpp"
 #include "shared/io/packing.hpp"
 #include "shared/mesh/gmsh_reader.hpp"
 #include "shared/mesh/shell.hpp"
 #include "shared/util/error.hpp"
 #include "solver/run/case_file.hpp"
+#include "solver/run/checkpoint.hpp"
 
 #include "scratch_files.hpp"
 
@@ -93,6 +95,12 @@ const Reader kReadShell = [](const fs::path& f) { (void)read_shell(f); };
 const Reader kReadGmsh = [](const fs::path& f) { (void)read_gmsh(f); };
 const Reader kReadPacking = [](const fs::path& f) { (void)read_packing(f); };
 const Reader kReadCase = read_case;
+// As the cache fuzzer: open, then every entry.
+const Reader kReadCache = [](const fs::path& f) {
+  const CalibrationCache cache = CalibrationCache::open(f);
+  for (const std::string& key : cache.keys()) (void)cache.find(key);
+};
+const Reader kReadCheckpoint = [](const fs::path& f) { (void)read_checkpoint(f); };
 
 // Copies `file` to a scratch file with `extension` (regression files keep the
 // libFuzzer name, crash-<sha1>, plus the extension the reader needs).
@@ -178,12 +186,19 @@ TEST(FuzzRegressions, CaseFiles) {
 TEST(FuzzRegressions, PackingFiles) {
   check_regressions({"packing", kReadPacking, ".h5"});
 }
+TEST(FuzzRegressions, CalibrationCacheFiles) {
+  check_regressions({"calibration_cache", kReadCache, ".h5"});
+}
+TEST(FuzzRegressions, CheckpointFiles) {
+  check_regressions({"checkpoint", kReadCheckpoint, ".h5"});
+}
 
 TEST(FuzzSeeds, EverySeedIsValid) {
   const std::pair<const char*, Reader> targets[] = {
-      {"fuzz_shell_stl", kReadShell}, {"fuzz_shell_obj", kReadShell},
-      {"fuzz_shell_off", kReadShell}, {"fuzz_gmsh", kReadGmsh},
-      {"fuzz_case_file", kReadCase},  {"fuzz_packing", kReadPacking}};
+      {"fuzz_shell_stl", kReadShell},         {"fuzz_shell_obj", kReadShell},
+      {"fuzz_shell_off", kReadShell},         {"fuzz_gmsh", kReadGmsh},
+      {"fuzz_case_file", kReadCase},          {"fuzz_packing", kReadPacking},
+      {"fuzz_calibration_cache", kReadCache}, {"fuzz_checkpoint", kReadCheckpoint}};
   for (const auto& [target, read] : targets) {
     const auto seeds = files_in(kFuzz / "corpus" / target);
     EXPECT_FALSE(seeds.empty()) << target;

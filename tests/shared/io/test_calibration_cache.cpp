@@ -6,6 +6,8 @@
 #include "shared/io/h5.hpp"
 #include "shared/io/packing.hpp"
 #include "shared/util/error.hpp"
+#include "shared/util/log.hpp"
+#include "tests/shared/io/flip_bit.hpp"
 #include "tests/shared/io/io_test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -224,7 +226,8 @@ TEST(CalibrationCache, PutRefusesBadEntriesAndKeepsTheFile) {
 }
 
 // Puts one good entry, damages it through the raw helpers, returns find()'s
-// message.
+// message. The entry is sealed again afterwards, as a writer that got it wrong would
+// have: the checks behind the checksums are under test here.
 std::string find_after(const std::string& test,
                        const std::function<void(h5::File&, const std::string&)>& damage) {
   const fs::path file = scratch_dir(test) / "cache.h5";
@@ -235,6 +238,7 @@ std::string find_after(const std::string& test,
   {
     h5::File f = h5::File::open_rw(file);
     damage(f, "/entries/" + key);
+    f.seal_attributes("/entries/" + key);
     f.close();
   }
   return message_of<InputError>([&] { cache.find(key); });
@@ -292,9 +296,10 @@ TEST(CalibrationCache, RefusesFormatOneFilesAsAWhole) {
   {
     h5::File f = h5::File::open_rw(file);
     f.write_attribute("/", "format_version", std::int64_t{1});
-    for (const char* name :
-         {"recipe_coordination_scope", "bond_gap_factor", "bond_gap_factor_spread"})
+    for (const char* name : {"recipe_coordination_scope", "bond_gap_factor",
+                             "bond_gap_factor_spread", h5::attributes_checksum})
       f.remove_attribute("/entries/" + key, name);
+    f.remove_attribute("/", h5::attributes_checksum); // format 1 had no checksums
     f.close();
   }
   const std::string before = read_bytes(file);
@@ -306,6 +311,85 @@ TEST(CalibrationCache, RefusesFormatOneFilesAsAWhole) {
   EXPECT_THROW(cache.keys(), InputError);
   EXPECT_THROW(cache.put(sample_entry(190e9, 0.3)), InputError); // nothing added to it
   EXPECT_EQ(read_bytes(file), before);
+}
+
+TEST(CalibrationCache, FlippedBitInAnEntryIsRefusedNamingEntryAndAttribute) {
+  const fs::path dir = scratch_dir("cache_flip");
+  CalibrationEntry e = sample_entry();
+  e.r_mu = 0.5678123; // distinctive bytes, found once in the file
+  e.n_particles = 0x5a5a5a5a17;
+  e.config += "\nlabel: flip-target";
+  const std::string key = calibration_key(e.recipe, e.nu_mu, e.E_target, e.nu_target);
+  CalibrationCache::open(dir / "good.h5").put(e);
+  CalibrationCache::open(dir / "good.h5").put(sample_entry(150e9, 0.25)); // a neighbour
+  const std::string good = read_bytes(dir / "good.h5");
+  const std::string why = " fails its checksum (the file was changed or damaged after it was "
+                          "written)";
+  // (attribute, its bytes, byte within them, bit): r_mu's lowest mantissa bit, an
+  // exponent bit of n_particles' neighbour byte, a letter of the configuration.
+  std::int64_t n = e.n_particles;
+  std::string n_bytes(8, '\0');
+  std::memcpy(n_bytes.data(), &n, 8);
+  const struct {
+    const char* attribute;
+    std::string bytes;
+    std::uint64_t byte;
+    int bit;
+  } flips[] = {{"r_mu", bytes_of(e.r_mu), 0, 0},
+               {"n_particles", n_bytes, 4, 6},
+               {"config", "flip-target", 2, 5}};
+  int k = 0;
+  for (const auto& flip : flips) {
+    const fs::path file = dir / ("flipped_" + std::to_string(k++) + ".h5");
+    write_bytes(file, good);
+    flip_bit(file, unique_offset(file, flip.bytes) + flip.byte, flip.bit);
+    const CalibrationCache cache = CalibrationCache::open(file);
+    EXPECT_EQ(message_of<InputError>([&] { cache.find(key); }),
+              file.string() + ": attribute " + flip.attribute + " of /entries/" + key + why);
+    // The other entry is intact and still found.
+    EXPECT_TRUE(cache.find(calibration_key(default_recipe(), 0.3, 150e9, 0.25)).has_value());
+  }
+}
+
+TEST(CalibrationCache, EntriesWithoutChecksumsAreUsedWithAWarning) {
+  // As calibrate wrote entries before the checksums: no seal on the entry or the root.
+  const fs::path file = scratch_dir("cache_legacy") / "cache.h5";
+  const CalibrationEntry e = sample_entry();
+  CalibrationCache cache = CalibrationCache::open(file);
+  cache.put(e);
+  const std::string key = calibration_key(e.recipe, e.nu_mu, e.E_target, e.nu_target);
+  {
+    h5::File f = h5::File::open_rw(file);
+    f.remove_attribute("/", h5::attributes_checksum);
+    f.remove_attribute("/entries/" + key, h5::attributes_checksum);
+    f.close();
+  }
+  log::Capture capture(log::Level::warn);
+  const auto found = cache.find(key);
+  ASSERT_TRUE(found.has_value());
+  EXPECT_EQ(found->E_mu, e.E_mu);
+  EXPECT_MESSAGE_HAS(capture.text(), "cache.h5", "entry " + key, "no checksum");
+  // A new entry put beside it is sealed, and so is the root again; the old one still warns.
+  cache.put(sample_entry(150e9, 0.25));
+  const h5::File f = h5::File::open_read(file);
+  EXPECT_TRUE(f.verify_attributes("/"));
+  EXPECT_TRUE(
+      f.verify_attributes("/entries/" + calibration_key(default_recipe(), 0.3, 150e9, 0.25)));
+  EXPECT_FALSE(f.verify_attributes("/entries/" + key));
+}
+
+TEST(CalibrationCache, ShippedCacheIsSealed) {
+  const fs::path shipped = fs::path(FDEM_DATA_DIR) / "calibrations.h5";
+  const CalibrationCache cache = CalibrationCache::open(shipped);
+  const h5::File f = h5::File::open_read(shipped);
+  EXPECT_TRUE(f.verify_attributes("/"));
+  ASSERT_FALSE(cache.keys().empty());
+  log::Capture capture(log::Level::warn);
+  for (const std::string& key : cache.keys()) {
+    EXPECT_TRUE(f.verify_attributes("/entries/" + key)) << key;
+    EXPECT_TRUE(cache.find(key).has_value()) << key;
+  }
+  EXPECT_EQ(capture.text(), "");
 }
 
 TEST(CalibrationCache, RefusesFilesThatAreNotCaches) {

@@ -5,6 +5,8 @@
 #include "shared/io/h5.hpp"
 #include "shared/io/packing.hpp"
 #include "shared/util/error.hpp"
+#include "shared/util/log.hpp"
+#include "tests/shared/io/flip_bit.hpp"
 #include "tests/shared/io/io_test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -164,7 +166,9 @@ TEST(PackingFile, MissingTextAndTruncatedFilesAreInputErrors) {
 }
 
 // Writes a good packing, applies `damage` through the raw HDF5 helpers, and
-// returns read_packing's message.
+// returns read_packing's message. The root is sealed again afterwards: these are
+// files written wrongly, whose checksums agree with what they hold, so the checks
+// behind the checksums are what refuses them.
 std::string message_after(const std::string& test, const std::function<void(h5::File&)>& damage,
                           fs::path* file_out = nullptr) {
   const fs::path file = scratch_dir(test) / "pack.h5";
@@ -172,6 +176,7 @@ std::string message_after(const std::string& test, const std::function<void(h5::
   {
     h5::File f = h5::File::open_rw(file);
     damage(f);
+    f.seal_attributes("/");
     f.close();
   }
   if (file_out) *file_out = file;
@@ -277,6 +282,116 @@ TEST(PackingFile, ReaderChecksAttributes) {
 
   msg = message_after("pk_attr_config", [](h5::File& f) { f.write_attribute("/", "config", 1.0); });
   EXPECT_MESSAGE_HAS(msg, "attribute config of /", "expected string");
+}
+
+TEST(PackingFile, FlippedBitInADatasetIsRefusedNamingIt) {
+  const fs::path dir = scratch_dir("packing_flip_dataset");
+  write_packing(dir / "good.h5", sample_packing());
+  const std::string good = read_bytes(dir / "good.h5");
+  // (dataset, byte within its data, bit): a radius's low mantissa bit, a bond index's
+  // low bit, the top exponent bit of a shell vertex coordinate, a boundary flag.
+  const struct {
+    const char* dataset;
+    std::uint64_t byte;
+    int bit;
+  } flips[] = {{"/particles/radius", 8 * 11, 0},
+               {"/bonds/pairs", 8 * 9, 1},
+               {"/shell/vertices", 8 * 4 + 7, 6},
+               {"/particles/on_boundary", 13, 0}};
+  int k = 0;
+  for (const auto& flip : flips) {
+    const fs::path file = dir / ("flipped_" + std::to_string(k++) + ".h5");
+    write_bytes(file, good);
+    const auto [at, size] = first_chunk(file, flip.dataset);
+    ASSERT_LT(flip.byte, size) << flip.dataset;
+    flip_bit(file, at + flip.byte, flip.bit);
+    const std::string msg = message_of<InputError>([&] { read_packing(file); });
+    EXPECT_EQ(msg,
+              file.string() + ": dataset " + flip.dataset +
+                  " fails its checksum (the file was changed or damaged after it was written)");
+  }
+  // The Fletcher32 sum itself, in the chunk's last 4 bytes.
+  const fs::path file = dir / "flipped_sum.h5";
+  write_bytes(file, good);
+  const auto [at, size] = first_chunk(file, "/particles/position");
+  flip_bit(file, at + size - 2, 3);
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { read_packing(file); }),
+                     "dataset /particles/position fails its checksum");
+}
+
+TEST(PackingFile, FlippedBitInAnAttributeIsRefusedNamingIt) {
+  const fs::path dir = scratch_dir("packing_flip_attribute");
+  Packing p = sample_packing();
+  p.meta.volume_fraction = 0.6180339887; // distinctive bytes, found once in the file
+  p.meta.version = "0.1.0-flip-me";
+  write_packing(dir / "good.h5", p);
+  const std::string good = read_bytes(dir / "good.h5");
+
+  fs::path file = dir / "fraction.h5";
+  write_bytes(file, good);
+  flip_bit(file, unique_offset(file, bytes_of(p.meta.volume_fraction)) + 2, 5);
+  EXPECT_EQ(message_of<InputError>([&] { read_packing(file); }),
+            file.string() + ": attribute volume_fraction of / fails its checksum (the file was "
+                            "changed or damaged after it was written)");
+
+  file = dir / "version.h5";
+  write_bytes(file, good);
+  flip_bit(file, unique_offset(file, "flip-me") + 4, 0); // "-" → ","
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { read_packing(file); }), "version.h5",
+                     "attribute version of / fails its checksum");
+}
+
+TEST(PackingFile, PackingWithoutChecksumsReadsWithAWarning) {
+  // As a cooker from before the checksums wrote it: contiguous datasets, no seal.
+  const fs::path file = scratch_dir("packing_legacy") / "old.h5";
+  const Packing p = sample_packing();
+  {
+    H5::H5File raw(file.string(), H5F_ACC_TRUNC);
+    const auto put = [&](const char* name, const auto& m, const H5::PredType& type,
+                         const H5::PredType& mem) {
+      const hsize_t dims[2] = {hsize_t(m.rows()), hsize_t(m.cols())};
+      raw.createDataSet(name, type, H5::DataSpace(m.cols() == 1 ? 1 : 2, dims))
+          .write(m.data(), mem);
+    };
+    for (const char* g : {"/particles", "/bonds", "/shell"}) raw.createGroup(g);
+    put("/particles/position", p.position, H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE);
+    put("/particles/radius", p.radius, H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE);
+    const Eigen::Map<const Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1>> flags(
+        p.on_boundary.data(), Index(p.on_boundary.size()));
+    put("/particles/on_boundary", flags, H5::PredType::STD_U8LE, H5::PredType::NATIVE_UINT8);
+    put("/bonds/pairs", p.pairs, H5::PredType::STD_I64LE, H5::PredType::NATIVE_INT64);
+    put("/shell/vertices", p.shell.vertices, H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE);
+    put("/shell/triangles", p.shell.triangles, H5::PredType::STD_I64LE, H5::PredType::NATIVE_INT64);
+    raw.close();
+    h5::File f = h5::File::open_rw(file);
+    f.write_attribute("/", "seed", p.meta.seed);
+    for (const char* a : {"radius_mean", "radius_spread", "volume_fraction", "coordination_mean"})
+      f.write_attribute("/", a, 0.5);
+    f.write_attribute("/", "version", "0.0.9");
+    f.write_attribute("/", "config", "");
+    f.close();
+  }
+  ASSERT_FALSE(h5::File::open_read(file).has_checksum("/particles/position"));
+  log::Capture capture(log::Level::warn);
+  const Packing q = read_packing(file);
+  EXPECT_TRUE(same_bits(q.position, p.position));
+  EXPECT_MESSAGE_HAS(capture.text(), "old.h5", "without checksums", "cannot be checked");
+
+  // A sealed packing promises checksums throughout: a dataset without one was put
+  // there by something else.
+  const fs::path sealed = scratch_dir("packing_sealed_plain") / "pack.h5";
+  write_packing(sealed, p);
+  {
+    h5::File f = h5::File::open_rw(sealed);
+    f.remove("/particles/radius");
+    f.close();
+    H5::H5File raw(sealed.string(), H5F_ACC_RDWR);
+    const hsize_t n = hsize_t(p.radius.size());
+    raw.createDataSet("/particles/radius", H5::PredType::IEEE_F64LE, H5::DataSpace(1, &n))
+        .write(p.radius.data(), H5::PredType::NATIVE_DOUBLE);
+  }
+  EXPECT_MESSAGE_HAS(message_of<InputError>([&] { read_packing(sealed); }),
+                     "dataset /particles/radius carries no checksum");
 }
 
 } // namespace

@@ -2,11 +2,13 @@
 // a run killed (SIGKILL) in the middle of writing a checkpoint resumes from the previous
 // one and ends bitwise identical to an uninterrupted run, across substitution events; two
 // threads give the same bits as one; a collapsing mesh stops with a divergence message and
-// a resumable last-good checkpoint; a damaged checkpoint is refused with exit 2.
+// a resumable last-good checkpoint; a damaged checkpoint is refused with exit 2, and so
+// is one with a single flipped bit in a stored value (its checksums, docs/reliability.md).
 #include "shared/io/h5.hpp"
 #include "shared/util/error.hpp"
 #include "solver/common/state_archive.hpp"
 #include "solver/run/checkpoint.hpp"
+#include "tests/shared/io/flip_bit.hpp"
 
 #include <gtest/gtest.h>
 
@@ -197,6 +199,9 @@ TEST_F(Restart, KilledDuringAWriteResumesBitwiseAcrossEvents) {
   const auto rb = results_data(out / "results.h5");
   EXPECT_GT(ra.size(), 20u);
   EXPECT_TRUE(ra == rb) << "results.h5 differ";
+  // The frames came from the checkpoint, whose seals stay there.
+  EXPECT_FALSE(
+      h5::File::open_read(out / "results.h5").has_attribute("/frames/0", h5::attributes_checksum));
 }
 
 TEST_F(Restart, TwoThreadsGiveTheBitsOfOne) {
@@ -225,6 +230,58 @@ TEST_F(Restart, DamagedCheckpointIsRefusedWithExit2) {
   const Outcome none = solver("resume " + (tmp_ / "nowhere").string());
   EXPECT_EQ(none.exit_code, 2) << none.output;
   EXPECT_NE(none.output.find("no checkpoint"), std::string::npos) << none.output;
+}
+
+TEST_F(Restart, FlippedBitIsRefusedWithExit2NamingWhatFailed) {
+  ASSERT_EQ(reference_.exit_code, 0) << reference_.output;
+  const fs::path good = checkpoint_path(tmp_ / "reference");
+  const Checkpoint intact = read_checkpoint(good);
+  ASSERT_TRUE(intact.state.has("sim/de/model/velocity"));
+  const std::string why = "(the file was changed or damaged after it was written)";
+  // In a resumed run's state (a DE velocity's low mantissa bit), in the time loop's
+  // counters (an exponent bit), and in a frame that only gets copied to results.h5.
+  const struct {
+    const char* dataset;
+    std::uint64_t byte;
+    int bit;
+  } flips[] = {{"/state/sim/de/model/velocity", 8 * 7 + 1, 2},
+               {"/state/run/next_checkpoint", 6, 4},
+               {"/frames/2/fe/displacement", 8 * 40 + 3, 7}};
+  int k = 0;
+  for (const auto& flip : flips) {
+    const fs::path out = tmp_ / ("flipped_" + std::to_string(k++));
+    fs::create_directories(out);
+    fs::copy_file(good, checkpoint_path(out));
+    const auto [at, size] = fdem::testing::first_chunk(checkpoint_path(out), flip.dataset);
+    ASSERT_LT(flip.byte, size) << flip.dataset;
+    fdem::testing::flip_bit(checkpoint_path(out), at + flip.byte, flip.bit);
+    const std::string expected =
+        checkpoint_path(out).string() + ": dataset " + flip.dataset + " fails its checksum " + why;
+    try {
+      (void)read_checkpoint(checkpoint_path(out));
+      ADD_FAILURE() << flip.dataset << ": the damaged checkpoint was read";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), expected);
+    }
+    const Outcome o = solver("resume " + out.string());
+    EXPECT_EQ(o.exit_code, 2) << o.output;
+    EXPECT_NE(o.output.find(expected), std::string::npos) << o.output;
+    EXPECT_FALSE(fs::exists(out / "results.h5"));
+  }
+  // A header attribute: the case directory the resumed run resolves its paths against
+  // (its bytes are found once in the file: flip_bit.hpp).
+  const fs::path out = tmp_ / "flipped_case_dir";
+  fs::create_directories(out);
+  fs::copy_file(good, checkpoint_path(out));
+  const std::uint64_t at =
+      fdem::testing::unique_offset(checkpoint_path(out), intact.header.case_dir);
+  fdem::testing::flip_bit(checkpoint_path(out), at + intact.header.case_dir.size() - 2, 1);
+  const Outcome o = solver("resume " + out.string());
+  EXPECT_EQ(o.exit_code, 2) << o.output;
+  EXPECT_NE(o.output.find(checkpoint_path(out).string() +
+                          ": attribute case_dir of / fails its checksum " + why),
+            std::string::npos)
+      << o.output;
 }
 
 TEST(Divergence, CollapsingMeshStopsWithTheWorstElementAndALastGoodState) {
