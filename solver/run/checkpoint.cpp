@@ -15,7 +15,8 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* format_name = "fdem checkpoint";
-constexpr std::int64_t format_version = 1;
+// 2: checksums (Fletcher32 on every dataset, sealed attributes; see checkpoint.hpp).
+constexpr std::int64_t format_version = 2;
 
 // The test hook of the header: kill during the n-th checkpoint write.
 bool kill_now(std::int64_t written) {
@@ -128,6 +129,8 @@ void write_checkpoint(const fs::path& file, const CheckpointHeader& h, const Sta
       std::raise(SIGKILL);
     }
     writer.copy_frames(f, "/frames");
+    // Last, so that the seals cover every attribute written above.
+    f.seal_tree("/");
     f.close();
   });
   ++written;
@@ -135,14 +138,21 @@ void write_checkpoint(const fs::path& file, const CheckpointHeader& h, const Sta
 
 namespace {
 
-CheckpointHeader header_of(const h5::File& f) {
+// The header, believed only once the attributes of / pass their checksum: a damaged
+// format or version would otherwise be reported as another file type. A checkpoint of
+// format 1 has no seal and is refused by its version.
+CheckpointHeader header_of(h5::File& f) {
   const fs::path& file = f.path();
+  const bool sealed = f.verify_attributes("/");
   if (!f.has_attribute("/", "format") || f.read_attribute_string("/", "format") != format_name)
     throw_input(file.string(), ": not an fdem checkpoint");
   if (f.read_attribute_int64("/", "format_version") != format_version)
     throw_input(file.string(), ": checkpoint format version ",
                 f.read_attribute_int64("/", "format_version"), " (this solver reads ",
                 format_version, ")");
+  if (!sealed)
+    throw_input(file.string(), ": the attributes of / carry no checksum, though a checkpoint of "
+                               "this format has one (the file was changed after it was written)");
   CheckpointHeader h;
   h.version = f.read_attribute_string("/", "version");
   h.config = f.read_attribute_string("/", "config");
@@ -162,17 +172,24 @@ void require_checkpoint(const fs::path& file) {
 
 CheckpointHeader read_checkpoint_header(const fs::path& file) {
   require_checkpoint(file);
-  return header_of(h5::File::open_read(file));
+  h5::File f = h5::File::open_read(file);
+  return header_of(f);
 }
 
 Checkpoint read_checkpoint(const fs::path& file) {
   require_checkpoint(file);
   Checkpoint c;
   c.file = std::make_shared<h5::File>(h5::File::open_read(file));
-  const h5::File& f = *c.file;
+  h5::File& f = *c.file;
   c.header = header_of(f);
-  c.state = read_archive(f, "/state");
+  f.require_checksums();
+  // The state is read whole below (each dataset's checksum checked as it is read); the
+  // frames are only copied into results.h5 by the resumed run, raw, so they are read
+  // here once for their checksums to be checked.
+  f.verify_tree("/state", false);
   if (!f.is_group("/frames")) throw_input(file.string(), ": no /frames group");
+  f.verify_tree("/frames", true);
+  c.state = read_archive(f, "/state");
   return c;
 }
 
