@@ -278,6 +278,8 @@ struct File::Impl {
   // a state that H5Fclose may crash on, so the file is never closed; its handle stays
   // open until the process ends and the caller removes the file.
   bool broken = false;
+  bool closed = false;   // by close(): nothing is left for the destructor
+  bool writable = false; // created or opened for writing: only then is there anything to flush
   void mark_broken() {
     broken = true;
     keep_from_exit_handlers();
@@ -553,10 +555,10 @@ File::File(File&&) noexcept = default;
 File& File::operator=(File&&) noexcept = default;
 
 File::~File() {
-  if (!impl_) return;
+  if (!impl_ || impl_->closed) return;
   // A flush that fails (the disk filled up since the last write) marks the file broken
   // before H5Fclose could meet the same failure.
-  if (!impl_->broken) {
+  if (!impl_->broken && impl_->writable) {
     try {
       impl_->file.flush(H5F_SCOPE_LOCAL);
     } catch (...) {
@@ -613,6 +615,7 @@ File File::open_rw(const fs::path& file) {
   impl->name = file.string();
   try {
     impl->file = H5::H5File(impl->name, H5F_ACC_RDWR);
+    impl->writable = true;
   } catch (const H5::Exception& e) {
     throw RuntimeError(cat(impl->name, ": cannot open for writing: ", detail(e)));
   }
@@ -626,6 +629,7 @@ File File::create(const fs::path& file) {
   impl->name = file.string();
   try {
     impl->file = H5::H5File(impl->name, H5F_ACC_TRUNC, untimed_file_plist());
+    impl->writable = true;
   } catch (const H5::Exception& e) {
     throw RuntimeError(cat(impl->name, ": cannot create HDF5 file: ", detail(e)));
   }
@@ -637,10 +641,12 @@ const fs::path& File::path() const {
 }
 
 void File::close() {
+  if (impl_->closed) return;
   if (impl_->broken) throw_runtime(impl_->name, ": cannot close: an earlier write failed");
   try {
-    impl_->file.flush(H5F_SCOPE_LOCAL); // see ~File
+    if (impl_->writable) impl_->file.flush(H5F_SCOPE_LOCAL); // see ~File
     impl_->file.close();
+    impl_->closed = true;
     impl_->release_reservation();
   } catch (const H5::Exception& e) {
     impl_->mark_broken();

@@ -50,8 +50,24 @@ RunMemoryEstimate estimate(const std::vector<std::string>& overrides) {
   return estimate_run_memory(c, build_mesh(c.mesh, kCase.parent_path()));
 }
 
-// Moderate sizes, so that the base does not dominate; a few steps each.
+// GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool under_asan = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool under_asan = true;
+#else
+constexpr bool under_asan = false;
+#endif
+#else
+constexpr bool under_asan = false;
+#endif
+
+// Moderate sizes, so that the base does not dominate; a few steps each. The coefficients
+// are those of release builds (docs/memory.md): AddressSanitizer's shadow memory and
+// redzones multiply a process's peak, so sanitizer builds skip the comparison.
 void expect_close(const std::string& name, const std::vector<std::string>& mesh) {
+  if (under_asan) GTEST_SKIP() << "peak memory under AddressSanitizer is not a release peak";
   std::vector<std::string> overrides = mesh;
   overrides.push_back("time.end_time=2e-7");
   const fs::path out = kTmp / name;
