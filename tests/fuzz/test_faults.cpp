@@ -141,7 +141,8 @@ TEST(Faults, ASecondRunIntoADirectoryInUseIsRefusedAndTheFirstFinishes) {
   expect_refused(second, kSolver, {out.string(), "in use by another solver run (pid "}, "second");
   const Outcome resume = run(kSolver, "resume " + out.string());
   expect_refused(resume, kSolver, {"in use by another solver run"}, "resume");
-  for (int i = 0; i < 1200 && read_bytes(rc).empty(); ++i)
+  // A few seconds in a release build, a minute or more under AddressSanitizer.
+  for (int i = 0; i < 12000 && read_bytes(rc).empty(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_EQ(read_bytes(rc), "0\n");
   EXPECT_EQ(listing(out), (std::vector<std::string>{"results.h5", "results.xdmf", "summary.json"}));
