@@ -25,7 +25,8 @@ case "$seconds" in '' | *[!0-9]*)
   exit 2
   ;;
 esac
-all=(fuzz_shell_stl fuzz_shell_obj fuzz_shell_off fuzz_gmsh fuzz_case_file fuzz_packing)
+all=(fuzz_shell_stl fuzz_shell_obj fuzz_shell_off fuzz_gmsh fuzz_case_file fuzz_packing
+     fuzz_calibration_cache fuzz_checkpoint)
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=("${all[@]}")
 for t in "${targets[@]}"; do
@@ -43,6 +44,8 @@ reader_of() {
   fuzz_gmsh) echo gmsh ;;
   fuzz_case_file) echo case_file ;;
   fuzz_packing) echo packing ;;
+  fuzz_calibration_cache) echo calibration_cache ;;
+  fuzz_checkpoint) echo checkpoint ;;
   esac
 }
 
@@ -86,10 +89,11 @@ for t in "${targets[@]}"; do
   # still holds.
   target_flags=()
   asan="$ASAN_OPTIONS"
-  if [ "$t" = fuzz_packing ]; then
+  case "$t" in fuzz_packing | fuzz_calibration_cache | fuzz_checkpoint) # the HDF5 readers
     target_flags=(-malloc_limit_mb=1000000)
     asan="$asan:allocator_may_return_null=1:max_allocation_size_mb=2048"
-  fi
+    ;;
+  esac
   status=0
   ASAN_OPTIONS="$asan" "$build/bin/$t" "${flags[@]}" "${target_flags[@]}" \
     -artifact_prefix="$work/crashes/" "$work/corpus" "${seeds[@]}" >"$log" 2>&1 || status=$?
