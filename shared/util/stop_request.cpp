@@ -26,6 +26,10 @@ StopRequest::StopRequest() {
   sa.sa_flags = SA_RESTART; // a write interrupted by the signal goes on
   sigaction(SIGINT, &sa, &old_int_);
   sigaction(SIGTERM, &sa, &old_term_);
+  // A signal ignored when the program started stays ignored: a shell without job control
+  // starts background jobs with SIGINT ignored so that Ctrl-C reaches only the foreground.
+  if (old_int_.sa_handler == SIG_IGN) sigaction(SIGINT, &old_int_, nullptr);
+  if (old_term_.sa_handler == SIG_IGN) sigaction(SIGTERM, &old_term_, nullptr);
 }
 
 StopRequest::~StopRequest() {

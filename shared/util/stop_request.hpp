@@ -3,7 +3,8 @@
 // solver: after a whole step, with a checkpoint when checkpointing is on), instead of
 // killing the process mid-step. While a StopRequest lives, the first signal is recorded;
 // a second one of the same kind kills as before (a user who presses Ctrl-C twice means
-// it). The previous handlers are restored when it ends.
+// it). A signal the process was started with ignored stays ignored. The previous
+// handlers are restored when it ends.
 
 #include <csignal>
 

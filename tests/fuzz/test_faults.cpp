@@ -200,10 +200,13 @@ Outcome signalled(const fs::path& out, int sig, const std::string& extra) {
   const fs::path err = scratch("signalled.err"), pidfile = scratch("signalled.pid"),
                  rc = scratch("signalled.rc");
   fs::remove(rc);
-  const std::string cmd = "(FDEM_LOG_LEVEL=warn " + kSolver + " run " + kBar + " -o " +
-                          out.string() + " --set time.end_time=4e-3" + extra + " >/dev/null 2>" +
-                          err.string() + " & echo $! > " + pidfile.string() +
-                          "; wait $!; echo $? > " + rc.string() + ") &";
+  // A shell starts background jobs with SIGINT ignored, which the solver respects; perl
+  // restores the default disposition, as a terminal's foreground job has it.
+  const std::string cmd = "(FDEM_LOG_LEVEL=warn perl -e '$SIG{INT}=\"DEFAULT\"; exec @ARGV' " +
+                          kSolver + " run " + kBar + " -o " + out.string() +
+                          " --set time.end_time=4e-3" + extra + " >/dev/null 2>" + err.string() +
+                          " & echo $! > " + pidfile.string() + "; wait $!; echo $? > " +
+                          rc.string() + ") &";
   EXPECT_EQ(std::system(cmd.c_str()), 0);
   for (int i = 0; i < 200 && !fs::exists(out / "results.h5.partial"); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
