@@ -239,13 +239,12 @@ struct ResultsWriter::Impl {
   // The XML for `xdmf_path`, read from the closed .partial, naming `h5_path` (which the
   // .partial becomes).
   std::string xdmf_text(const fs::path& h5_path, const fs::path& xdmf_path) const {
-    const h5::File read = h5::File::open_read(partial);
-    const auto xdmf_ref = [&](const h5::File& h, const std::string& dataset) {
-      XdmfDataRef r = fdem::xdmf_ref(h, dataset);
+    const h5::File h = h5::File::open_read(partial);
+    const auto xdmf_ref = [&](const h5::File& file, const std::string& dataset) {
+      XdmfDataRef r = fdem::xdmf_ref(file, dataset);
       r.file = h5_path;
       return r;
     };
-    const h5::File& h = read;
     XdmfWriter w;
     for (std::size_t k = 0; k < frames.size(); ++k) {
       const FrameInfo& info = frames[k];
