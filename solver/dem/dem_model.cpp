@@ -393,7 +393,9 @@ void DemModel::gather_beams() {
 
 void DemModel::contact_pass() {
   const Index n = num_particles();
-  if (max_displacement_since_build(state_.position, candidates_) > 0.5 * skin_)
+  // The list's own skin: one continued from an earlier model keeps the skin it was built
+  // with (continue_contact_candidates).
+  if (max_displacement_since_build(state_.position, candidates_) > 0.5 * candidates_.skin)
     find_contact_candidates(state_.position, state_.radius, skin_, beams_.pairs,
                             beams_.incidence_offset, beams_.incidence, candidates_);
   const Index nk = candidates_.size();
@@ -499,6 +501,23 @@ void DemModel::compute_forces() {
       state_.torque.row(p) += s * load.torque.transpose();
     }
   }
+}
+
+void DemModel::continue_contact_candidates(const DemModel& previous) {
+  const Index n0 = previous.num_particles(), m0 = previous.num_beams();
+  if (!params_.contact || !previous.params_.contact || steps_ > 0 || n0 > num_particles() ||
+      m0 > num_beams() ||
+      previous.candidates_.position_at_build.rows() != n0)
+    return;
+  if (state_.reference.topRows(n0) != previous.state_.reference ||
+      state_.radius.head(n0) != previous.state_.radius ||
+      beams_.pairs.topRows(m0) != previous.beams_.pairs)
+    return;
+  for (Index b = m0; b < num_beams(); ++b)
+    if (beams_.pairs(b, 1) < n0) return;
+  extend_contact_candidates(state_.position, state_.radius, n0, beams_.pairs,
+                            beams_.incidence_offset, beams_.incidence, previous.candidates_,
+                            candidates_);
 }
 
 // ---------------------------------------------------------------- integration
@@ -870,24 +889,36 @@ double DemModel::critical_time_step(Index first_new) const {
         flag(j);
       }
     }
-  // The contact law's own candidate list when it is valid for the current positions (a
-  // model that has stepped or been prepared): the pairs within reach until its next rebuild.
-  ContactCandidates fresh;
-  const bool current =
-      params_.contact && max_displacement_since_build(state_.position, candidates_) <= 0.5 * skin_;
-  const ContactCandidates& near = current ? candidates_ : fresh;
+  // Unbonded pairs within r_i + r_j + skin now: for the whole network the contact law's own
+  // list when it is valid (a model that has stepped or been prepared), around new DEs a
+  // search of their neighbourhoods, which gives the same pairs in the same order.
+  ContactPairs near;
+  const auto examined = [&](Index p) { return slot[static_cast<std::size_t>(p)] >= 0; };
   if (params_.contact) {
-    if (!current)
+    const auto pairs_of = [&](const auto& chosen) {
+      std::vector<std::uint8_t> mask(static_cast<std::size_t>(n));
+      for (Index p = 0; p < n; ++p) mask[static_cast<std::size_t>(p)] = chosen(p) ? 1 : 0;
+      return find_pairs_near(state_.position, state_.radius, skin_, mask, beams_.pairs,
+                             beams_.incidence_offset, beams_.incidence);
+    };
+    if (first_new > 0) {
+      const ContactPairs around_new = pairs_of([&](Index p) { return p >= first_new; });
+      for (Index q = 0; q < around_new.size(); ++q)
+        if (around_new.beam[q] < 0) {
+          flag(around_new.first[q]);
+          flag(around_new.second[q]);
+        }
+      near = pairs_of(examined);
+    } else if (candidates_.skin == skin_ &&
+               max_displacement_since_build(state_.position, candidates_) <= 0.5 * skin_) {
+      near = candidates_;
+    } else {
+      ContactCandidates fresh;
       find_contact_candidates(state_.position, state_.radius, skin_, beams_.pairs,
                               beams_.incidence_offset, beams_.incidence, fresh);
-    if (first_new > 0)
-      for (Index q = 0; q < near.size(); ++q)
-        if (near.beam[q] < 0 && (near.first[q] >= first_new || near.second[q] >= first_new)) {
-          flag(near.first[q]);
-          flag(near.second[q]);
-        }
+      near = std::move(fresh);
+    }
   }
-  const auto examined = [&](Index p) { return slot[static_cast<std::size_t>(p)] >= 0; };
   std::vector<Mat6> diagonal(static_cast<std::size_t>(rows), Mat6::Zero());
   std::vector<double> off(static_cast<std::size_t>(rows), 0.0);
   // Adds one pair's 12×12 stiffness, scaled by the masses, to the block Gershgorin sums of

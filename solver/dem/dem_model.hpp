@@ -159,6 +159,15 @@ public:
   // Breaks beam b now (pre-cracks); its elastic energy counts as dissipated.
   void break_beam(Index b);
 
+  // Starts the contact candidates from those of `previous` when this model extends it: its
+  // first particles are previous's (same reference positions and radii), its first beams
+  // are previous's and no other beam joins two of those particles. Then only pairs with an
+  // added particle are searched (extend_contact_candidates), and the forces come out as a
+  // full search gives them, the list being a superset of the pairs that touch. Otherwise
+  // it does nothing and the first force evaluation searches every pair. Call it once the
+  // added particles are placed (set_configuration), before the first step.
+  void continue_contact_candidates(const DemModel& previous);
+
   // ---- time integration ----
   // The stable step of the rows of the DEs from `first_new` on and of every DE that shares
   // a beam or an unbonded contact candidate with one of them (all rows for 0): after new

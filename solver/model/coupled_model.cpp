@@ -192,6 +192,7 @@ void CoupledModel::install_de(const DeSet& a) {
     retired_coupling_ += e.work_coupling;
     retired_residual_ += de_->energy_balance_residual();
   }
+  const std::unique_ptr<DemModel> previous = std::move(de_);
   de_ = std::make_unique<DemModel>(a.reference, a.radius, a.pairs, de_params_, a.on_boundary);
   de_->set_densities(a.density);
   for (const BeamRest& r : a.rest) de_->rebond_beam(r.beam, r.x_i, r.q_i, r.x_j, r.q_j);
@@ -200,6 +201,8 @@ void CoupledModel::install_de(const DeSet& a) {
     if (a.broken[static_cast<std::size_t>(b)]) de_->break_beam(b);
   de_->set_configuration(a.position, a.orientation);
   de_->set_velocities(a.velocity, a.angular_velocity);
+  // An event that only adds DEs searches contacts around them alone.
+  if (previous) de_->continue_contact_candidates(*previous);
   de_region_ = a.region;
   de_template_ = a.template_id;
   de_bc_index_.clear();
