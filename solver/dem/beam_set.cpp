@@ -12,7 +12,7 @@ Index BeamSet::num_broken() const {
 
 BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
                    const Eigen::VectorXd& radius, const MatX2i& pairs,
-                   const BeamMaterial& material) {
+                   const BeamMaterial& material, const BeamSet* built) {
   const Index np = position.rows(), nb = pairs.rows();
   // Validate the material once, even without beams, so a bad deck fails early.
   make_beam_section(material, 1.0, 1.0, 1.0);
@@ -34,10 +34,20 @@ BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
       throw_input("bond ", b, " = (", i, ", ", j, "): radii ", radius[i], " and ", radius[j],
                   " m (allowed > 0)");
   }
-  // Each beam on its own, from inputs checked above (the DE model rebuilds every beam at
-  // each remeshing event, so this loop is part of an event's cost).
-#pragma omp parallel for schedule(static) if (nb >= 4096)
-  for (Index b = 0; b < nb; ++b) {
+  const Index known = built ? std::min(built->size(), nb) : 0;
+  FDEM_ASSERT(known == 0 || built->pairs.topRows(known) == pairs.topRows(known));
+  std::copy_n(built ? built->section.begin() : set.section.begin(), known, set.section.begin());
+  std::copy_n(built ? built->stiffness.begin() : set.stiffness.begin(), known,
+              set.stiffness.begin());
+  std::copy_n(built ? built->ends.begin() : set.ends.begin(), known, set.ends.begin());
+  for (Index b = 0; b < known; ++b) {
+    const Index i = pairs(b, 0), j = pairs(b, 1);
+    set.contact_distance[b] =
+        std::min(radius[i] + radius[j], (position.row(j) - position.row(i)).norm());
+  }
+  // Each other beam on its own, from inputs checked above.
+#pragma omp parallel for schedule(static) if (nb - known >= 4096)
+  for (Index b = known; b < nb; ++b) {
     const Index i = pairs(b, 0), j = pairs(b, 1);
     const Vec3 xi = position.row(i).transpose(), xj = position.row(j).transpose();
     const double length = (xj - xi).norm();

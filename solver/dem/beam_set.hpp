@@ -33,9 +33,14 @@ struct BeamSet {
 // Bonds the pairs in the given configuration (their relaxed state). Throws InputError for
 // an index out of range, i ≥ j, a duplicate pair, coincident centres or a bad material,
 // naming the bond row.
+// `built`, when given, holds beams bonded by this function from the same first particles
+// (positions, orientations, radii) and the same first pairs, with the same material: their
+// sections, stiffnesses and triads are taken from it instead of computed again (a DE
+// model that grows by a remeshing event). Beams it holds rebonded must be rebonded again
+// by the caller; broken flags and touch distances are those of new beams either way.
 BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
                    const Eigen::VectorXd& radius, const MatX2i& pairs,
-                   const BeamMaterial& material);
+                   const BeamMaterial& material, const BeamSet* built = nullptr);
 
 // Bonds beam b of `set` anew with its two ends in the given relaxed configuration (section,
 // stiffness, triads and touch distance; the pair and the broken flag stay). InputError for

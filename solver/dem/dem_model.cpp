@@ -46,7 +46,8 @@ DemModel::DemModel(const Packing& packing, const DemParameters& parameters)
     : DemModel(packing.position, packing.radius, packing.pairs, parameters, packing.on_boundary) {}
 
 DemModel::DemModel(const MatX3d& position, const Eigen::VectorXd& radius, const MatX2i& pairs,
-                   const DemParameters& parameters, std::vector<std::uint8_t> on_boundary)
+                   const DemParameters& parameters, std::vector<std::uint8_t> on_boundary,
+                   const DemModel* grown_from)
     : params_(parameters), on_boundary_(std::move(on_boundary)) {
   const Index n = position.rows();
   if (n < 1) throw_input("DEM model: the packing has no particles");
@@ -79,7 +80,19 @@ DemModel::DemModel(const MatX3d& position, const Eigen::VectorXd& radius, const 
   state_.mass = params_.density * 4.0 / 3.0 * std::numbers::pi * radius.array().cube();
   state_.inertia = 0.4 * state_.mass.array() * radius.array().square();
 
-  beams_ = make_beams(position, state_.orientation, radius, pairs, params_.beam);
+  // extends() reads the pairs from beams_.
+  beams_.pairs = pairs;
+  const bool grown = grown_from && extends(*grown_from);
+  beams_ = make_beams(position, state_.orientation, radius, pairs, params_.beam,
+                      grown ? &grown_from->beams_ : nullptr);
+  // Summed in beam order, a grown model's sum continues its predecessor's: the same bits
+  // as a sum over beams all bonded here.
+  Index b0 = 0;
+  if (grown) {
+    axial_stiffness_sum_ = grown_from->axial_stiffness_sum_;
+    b0 = grown_from->num_beams();
+  }
+  for (Index b = b0; b < beams_.size(); ++b) axial_stiffness_sum_ += beams_.stiffness[b].axial;
 
   if (params_.contact) {
     ContactLaw& law = params_.contact_law;
@@ -90,9 +103,7 @@ DemModel::DemModel(const MatX3d& position, const Eigen::VectorXd& radius, const 
         const double r = radius.mean();
         law.stiffness = beam_stiffness(make_beam_section(params_.beam, r, r, 2.0 * r)).axial;
       } else {
-        double sum = 0.0;
-        for (const BeamStiffness& k : beams_.stiffness) sum += k.axial;
-        law.stiffness = sum / static_cast<double>(beams_.size());
+        law.stiffness = axial_stiffness_sum_ / static_cast<double>(beams_.size());
       }
     }
     contact_model_ = ContactModel(law);
@@ -503,18 +514,27 @@ void DemModel::compute_forces() {
   }
 }
 
-void DemModel::continue_contact_candidates(const DemModel& previous) {
-  const Index n0 = previous.num_particles(), m0 = previous.num_beams();
-  if (!params_.contact || !previous.params_.contact || steps_ > 0 || n0 > num_particles() ||
-      m0 > num_beams() ||
-      previous.candidates_.position_at_build.rows() != n0)
-    return;
+bool DemModel::extends(const DemModel& previous) const {
+  const Index n0 = previous.num_particles(), m0 = previous.beams_.pairs.rows();
+  const Index n = state_.reference.rows(), m = beams_.pairs.rows();
+  const BeamMaterial &a = params_.beam, &b = previous.params_.beam;
+  if (n0 > n || m0 > m || a.young != b.young || a.poisson != b.poisson ||
+      a.radius_ratio != b.radius_ratio)
+    return false;
   if (state_.reference.topRows(n0) != previous.state_.reference ||
       state_.radius.head(n0) != previous.state_.radius ||
       beams_.pairs.topRows(m0) != previous.beams_.pairs)
+    return false;
+  for (Index k = m0; k < m; ++k)
+    if (beams_.pairs(k, 1) < n0) return false;
+  return true;
+}
+
+void DemModel::continue_contact_candidates(const DemModel& previous) {
+  const Index n0 = previous.num_particles();
+  if (!params_.contact || !previous.params_.contact || steps_ > 0 ||
+      previous.candidates_.position_at_build.rows() != n0 || !extends(previous))
     return;
-  for (Index b = m0; b < num_beams(); ++b)
-    if (beams_.pairs(b, 1) < n0) return;
   extend_contact_candidates(state_.position, state_.radius, n0, beams_.pairs,
                             beams_.incidence_offset, beams_.incidence, previous.candidates_,
                             candidates_);

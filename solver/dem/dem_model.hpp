@@ -102,8 +102,16 @@ public:
   // Builds the DEs (identity orientations, at rest) and bonds every pair of the packing.
   // Throws InputError with the particle or bond id for bad input.
   DemModel(const Packing& packing, const DemParameters& parameters);
+  // `grown_from`: a model this one extends (see extends()), whose beams are then not
+  // bonded again (make_beams); the result is the same.
   DemModel(const MatX3d& position, const Eigen::VectorXd& radius, const MatX2i& pairs,
-           const DemParameters& parameters, std::vector<std::uint8_t> on_boundary = {});
+           const DemParameters& parameters, std::vector<std::uint8_t> on_boundary = {},
+           const DemModel* grown_from = nullptr);
+
+  // Whether this model's first particles are `previous`'s (same reference positions and
+  // radii), its first beams are previous's, no other beam joins two of those particles,
+  // and the beam material is the same: a DE set grown by a remeshing event.
+  bool extends(const DemModel& previous) const;
 
   Index num_particles() const { return state_.size(); }
   Index num_beams() const { return beams_.size(); }
@@ -159,10 +167,8 @@ public:
   // Breaks beam b now (pre-cracks); its elastic energy counts as dissipated.
   void break_beam(Index b);
 
-  // Starts the contact candidates from those of `previous` when this model extends it: its
-  // first particles are previous's (same reference positions and radii), its first beams
-  // are previous's and no other beam joins two of those particles. Then only pairs with an
-  // added particle are searched (extend_contact_candidates), and the forces come out as a
+  // Starts the contact candidates from those of `previous` when this model extends it.
+  // Then only pairs with an added particle are searched (extend_contact_candidates), and the forces come out as a
   // full search gives them, the list being a superset of the pairs that touch. Otherwise
   // it does nothing and the first force evaluation searches every pair. Call it once the
   // added particles are placed (set_configuration), before the first step.
@@ -243,6 +249,7 @@ private:
   std::vector<std::uint8_t> on_boundary_;
   ContactModel contact_model_;
   double skin_ = 0.0;
+  double axial_stiffness_sum_ = 0.0; // Σ E S/l of the beams as bonded, before any rebond
 
   std::vector<Mat3> rotation_;            // R(q) per particle, refreshed each drift
   MatX3d damping_force_, damping_torque_; // Cundall forces at the current time

@@ -193,7 +193,8 @@ void CoupledModel::install_de(const DeSet& a) {
     retired_residual_ += de_->energy_balance_residual();
   }
   const std::unique_ptr<DemModel> previous = std::move(de_);
-  de_ = std::make_unique<DemModel>(a.reference, a.radius, a.pairs, de_params_, a.on_boundary);
+  de_ = std::make_unique<DemModel>(a.reference, a.radius, a.pairs, de_params_, a.on_boundary,
+                                   previous.get());
   de_->set_densities(a.density);
   for (const BeamRest& r : a.rest) de_->rebond_beam(r.beam, r.x_i, r.q_i, r.x_j, r.q_j);
   beam_rest_ = a.rest;
