@@ -158,14 +158,30 @@ CouplingInterface find_coupling_interface(const VolumeMesh& mesh, const FaceAdja
   RegionFaces region(mesh, adjacency, de_elements, element_active);
   CouplingInterface out;
   out.coupling_faces = region.coupling_faces;
-  std::vector<Item> hits;
-  for (Index p = 0; p < n; ++p) {
-    if (!on_boundary[static_cast<std::size_t>(p)]) continue;
+  // Each flagged DE's nearest face on its own (in parallel), then counted in DE order.
+  std::vector<Index> flagged;
+  for (Index p = 0; p < n; ++p)
+    if (on_boundary[static_cast<std::size_t>(p)]) flagged.push_back(p);
+  const Index nf = static_cast<Index>(flagged.size());
+  std::vector<std::size_t> nearest(static_cast<std::size_t>(nf));
+  std::vector<FaceProjection> projection(static_cast<std::size_t>(nf));
+#pragma omp parallel if (nf >= 512)
+  {
+    std::vector<Item> hits;
+#pragma omp for schedule(static)
+    for (Index q = 0; q < nf; ++q) {
+      const Index p = flagged[static_cast<std::size_t>(q)];
+      const Index holder = de_element.empty() ? -1 : de_element[static_cast<std::size_t>(p)];
+      nearest[static_cast<std::size_t>(q)] =
+          region.nearest(mesh, de_reference.row(p).transpose(), 2.0 * de_radius[p], holder, hits,
+                         projection[static_cast<std::size_t>(q)]);
+    }
+  }
+  for (Index q = 0; q < nf; ++q) {
+    const Index p = flagged[static_cast<std::size_t>(q)];
     ++out.boundary_particles;
-    const Index holder = de_element.empty() ? -1 : de_element[static_cast<std::size_t>(p)];
-    FaceProjection pr;
-    const std::size_t k =
-        region.nearest(mesh, de_reference.row(p).transpose(), 2.0 * de_radius[p], holder, hits, pr);
+    const std::size_t k = nearest[static_cast<std::size_t>(q)];
+    const FaceProjection& pr = projection[static_cast<std::size_t>(q)];
     if (k == region.faces.size()) {
       ++out.unmatched_particles;
       continue;

@@ -11,8 +11,8 @@ Index BeamSet::num_broken() const {
 }
 
 BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
-                   const Eigen::VectorXd& radius, const MatX2i& pairs,
-                   const BeamMaterial& material, const BeamSet* built) {
+                   const Eigen::VectorXd& radius, const MatX2i& pairs, const BeamMaterial& material,
+                   const BeamSet* built) {
   const Index np = position.rows(), nb = pairs.rows();
   // Validate the material once, even without beams, so a bad deck fails early.
   make_beam_section(material, 1.0, 1.0, 1.0);

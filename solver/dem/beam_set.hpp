@@ -39,8 +39,8 @@ struct BeamSet {
 // model that grows by a remeshing event). Beams it holds rebonded must be rebonded again
 // by the caller; broken flags and touch distances are those of new beams either way.
 BeamSet make_beams(const MatX3d& position, const std::vector<Quat>& orientation,
-                   const Eigen::VectorXd& radius, const MatX2i& pairs,
-                   const BeamMaterial& material, const BeamSet* built = nullptr);
+                   const Eigen::VectorXd& radius, const MatX2i& pairs, const BeamMaterial& material,
+                   const BeamSet* built = nullptr);
 
 // Bonds beam b of `set` anew with its two ends in the given relaxed configuration (section,
 // stiffness, triads and touch distance; the pair and the broken flag stay). InputError for

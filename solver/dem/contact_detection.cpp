@@ -166,7 +166,8 @@ ContactPairs find_pairs_near(const MatX3d& position, const Eigen::VectorXd& radi
     if (!flagged[static_cast<std::size_t>(i)]) continue;
     cells.visit<false>(position, radius, reach, i, [&](Index j) {
       // A pair of two flagged particles is met from both ends; its lower end keeps it.
-      if (j > i || !flagged[static_cast<std::size_t>(j)]) pairs.push_back({std::min(i, j), std::max(i, j)});
+      if (j > i || !flagged[static_cast<std::size_t>(j)])
+        pairs.push_back({std::min(i, j), std::max(i, j)});
     });
   }
   std::sort(pairs.begin(), pairs.end());
@@ -188,7 +189,8 @@ void extend_contact_candidates(const MatX3d& position, const Eigen::VectorXd& ra
                                ContactCandidates& out) {
   const Index np = position.rows();
   const double skin = c.skin;
-  if (first_new <= 0 || first_new > np || c.position_at_build.rows() != first_new || !(skin > 0.0)) {
+  if (first_new <= 0 || first_new > np || c.position_at_build.rows() != first_new ||
+      !(skin > 0.0)) {
     find_contact_candidates(position, radius, skin, beam_pairs, beam_offset, beam_entry, out);
     return;
   }

@@ -47,9 +47,9 @@ ContactPairs find_pairs_near(const MatX3d& position, const Eigen::VectorXd& radi
                              const std::vector<Index>& beam_entry);
 
 // `out`: the list `c` (another object), built for particles 0 … first_new−1, extended to
-// particles added after them (their beams in beam_pairs): only pairs with a new end are searched, so the cost follows
-// the new particles. The old pairs keep their beam tags, which is right when the old
-// particles' beams keep their indices and no new beam joins two old particles (the caller
+// particles added after them (their beams in beam_pairs): only pairs with a new end are searched,
+// so the cost follows the new particles. The old pairs keep their beam tags, which is right when
+// the old particles' beams keep their indices and no new beam joins two old particles (the caller
 // checks). The list stays a valid Verlet list: new pairs are searched within
 // r_i + r_j + skin + d, d the old particles' largest displacement since the list was built,
 // and new particles start their skin test from here. Falls back to a full search when

@@ -168,9 +168,9 @@ public:
   void break_beam(Index b);
 
   // Starts the contact candidates from those of `previous` when this model extends it.
-  // Then only pairs with an added particle are searched (extend_contact_candidates), and the forces come out as a
-  // full search gives them, the list being a superset of the pairs that touch. Otherwise
-  // it does nothing and the first force evaluation searches every pair. Call it once the
+  // Then only pairs with an added particle are searched (extend_contact_candidates), and the forces
+  // come out as a full search gives them, the list being a superset of the pairs that touch.
+  // Otherwise it does nothing and the first force evaluation searches every pair. Call it once the
   // added particles are placed (set_configuration), before the first step.
   void continue_contact_candidates(const DemModel& previous);
 

@@ -364,10 +364,11 @@ bool two_column_pcg(const Eigen::SparseMatrix<double>& k, const DeBlockPrecondit
   }
   p = z;
   // Row-major so the product splits over threads by rows, each row summed in its own fixed
-  // order: the same bits for any thread count.
+  // order: the same bits for any thread count. A typical event's system (a few thousand
+  // rows, ~80 entries each) is worth splitting.
   const Eigen::SparseMatrix<double, Eigen::RowMajor> rows = k;
   for (Index it = 0; it < max_iterations && (active[0] || active[1]); ++it) {
-#pragma omp parallel for schedule(static) if (n >= 4096)
+#pragma omp parallel for schedule(static) if (n >= 1024)
     for (Index row = 0; row < n; ++row) {
       double q0 = 0.0, q1 = 0.0;
       for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator e(rows, row); e; ++e) {

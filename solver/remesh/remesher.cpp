@@ -8,6 +8,8 @@
 #include "solver/remesh/junction.hpp"
 #include "solver/remesh/transfer.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -65,6 +67,9 @@ CookConfig cook_config_of(const PackingSettings& packing, std::uint64_t seed) {
   cook.radii.spread = packing.radius_spread;
   cook.seed = seed;
   cook.coordination = packing.coordination_target;
+  // The run's own thread count: the cooker's automatic choice, the cores idle now, reads
+  // the load the run itself (or the run before it) made and would pack on one.
+  cook.threads = omp_get_max_threads();
   return cook;
 }
 
