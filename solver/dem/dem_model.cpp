@@ -884,6 +884,21 @@ void DemModel::end_step() {
 
 // ---------------------------------------------------------------- diagnostics
 
+ContactPairs DemModel::pairs_within_skin(std::span<const std::uint8_t> flagged) const {
+  return find_pairs_near(state_.position, state_.radius, skin_, flagged, beams_.pairs,
+                         beams_.incidence_offset, beams_.incidence);
+}
+
+ContactPairs DemModel::all_pairs_within_skin() const {
+  if (candidates_.skin == skin_ &&
+      max_displacement_since_build(state_.position, candidates_) <= 0.5 * skin_)
+    return candidates_;
+  ContactCandidates fresh;
+  find_contact_candidates(state_.position, state_.radius, skin_, beams_.pairs,
+                          beams_.incidence_offset, beams_.incidence, fresh);
+  return fresh;
+}
+
 double DemModel::critical_time_step(Index first_new) const {
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   const Index n = num_particles();
@@ -914,30 +929,19 @@ double DemModel::critical_time_step(Index first_new) const {
   // search of their neighbourhoods, which gives the same pairs in the same order.
   ContactPairs near;
   const auto examined = [&](Index p) { return slot[static_cast<std::size_t>(p)] >= 0; };
-  if (params_.contact) {
-    const auto pairs_of = [&](const auto& chosen) {
-      std::vector<std::uint8_t> mask(static_cast<std::size_t>(n));
-      for (Index p = 0; p < n; ++p) mask[static_cast<std::size_t>(p)] = chosen(p) ? 1 : 0;
-      return find_pairs_near(state_.position, state_.radius, skin_, mask, beams_.pairs,
-                             beams_.incidence_offset, beams_.incidence);
-    };
-    if (first_new > 0) {
-      const ContactPairs around_new = pairs_of([&](Index p) { return p >= first_new; });
-      for (Index q = 0; q < around_new.size(); ++q)
-        if (around_new.beam[q] < 0) {
-          flag(around_new.first[q]);
-          flag(around_new.second[q]);
-        }
-      near = pairs_of(examined);
-    } else if (candidates_.skin == skin_ &&
-               max_displacement_since_build(state_.position, candidates_) <= 0.5 * skin_) {
-      near = candidates_;
-    } else {
-      ContactCandidates fresh;
-      find_contact_candidates(state_.position, state_.radius, skin_, beams_.pairs,
-                              beams_.incidence_offset, beams_.incidence, fresh);
-      near = std::move(fresh);
-    }
+  if (params_.contact && first_new > 0) {
+    std::vector<std::uint8_t> mask(static_cast<std::size_t>(n), 0);
+    std::fill(mask.begin() + first_new, mask.end(), std::uint8_t{1});
+    const ContactPairs around_new = pairs_within_skin(mask);
+    for (Index q = 0; q < around_new.size(); ++q)
+      if (around_new.beam[q] < 0) {
+        flag(around_new.first[q]);
+        flag(around_new.second[q]);
+      }
+    for (Index p = 0; p < n; ++p) mask[static_cast<std::size_t>(p)] = examined(p) ? 1 : 0;
+    near = pairs_within_skin(mask);
+  } else if (params_.contact) {
+    near = all_pairs_within_skin();
   }
   std::vector<Mat6> diagonal(static_cast<std::size_t>(rows), Mat6::Zero());
   std::vector<double> off(static_cast<std::size_t>(rows), 0.0);

@@ -52,6 +52,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -239,6 +240,10 @@ private:
   template <bool kDamped, bool kContact>
   void second_half(double dt);
   void contact_pass();
+  // Pairs within r_i + r_j + skin now: those with a flagged end (a search of their
+  // neighbourhoods), or all (the contact law's list while it is valid, else a search).
+  ContactPairs pairs_within_skin(std::span<const std::uint8_t> flagged) const;
+  ContactPairs all_pairs_within_skin() const;
   void gather_beams();
   void update_rotation_matrices();
   void change_velocities(const std::vector<Index>& set, const std::function<void()>& change);
