@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages the toolchain builds against, only those that are
 # missing: a machine that has them all is left untouched (no apt-get update).
-# usage: scripts/install-deps.sh [--figures] [--fuzz]
+# usage: scripts/install-deps.sh [--figures] [--fuzz] [--paraview]
 set -euo pipefail
 
 packages=(
@@ -22,11 +22,15 @@ packages=(
 # `install-deps.sh --figures`: also what the plotting scripts need (scripts/plot_*.py,
 # run with /usr/bin/python3; h5py and numpy are in the list above).
 # `--fuzz`: clang and its libFuzzer/sanitizer runtimes (scripts/fuzz.sh).
+# `--paraview`: ParaView (pvpython, pvbatch) to view results, make pictures
+# (scripts/render.py) and run the reader test; xvfb gives pvbatch a display on a
+# machine without one (xvfb-run).
 for arg in "$@"; do
   case "$arg" in
   --figures) packages+=(python3-matplotlib) ;;
   --fuzz) packages+=(clang libclang-rt-14-dev) ;;
-  *) echo "install-deps: unknown option '$arg' (allowed: --figures, --fuzz)" >&2; exit 2 ;;
+  --paraview) packages+=(paraview python3-paraview xvfb xauth) ;;
+  *) echo "install-deps: unknown option '$arg' (allowed: --figures, --fuzz, --paraview)" >&2; exit 2 ;;
   esac
 done
 

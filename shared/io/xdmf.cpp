@@ -6,6 +6,7 @@
 #include "shared/io/text.hpp"
 #include "shared/util/error.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 namespace fdem {
@@ -105,14 +106,28 @@ void data_item(std::ostringstream& os, const std::string& indent, const XdmfData
 }
 
 void grid_xml(std::ostringstream& os, const std::string& indent, const XdmfGrid& g,
-              const fs::path& xdmf_path) {
+              const fs::path& xdmf_path, const double* time = nullptr) {
   const std::string in1 = indent + "  ", in2 = indent + "    ";
   os << indent << "<Grid Name=\"" << xml_escape(g.name) << "\" GridType=\"Uniform\">\n";
+  if (time) os << in1 << "<Time Value=\"" << shortest_double(*time) << "\"/>\n";
   os << in1 << "<Topology TopologyType=\"" << topology_name(g.topology) << "\" NumberOfElements=\""
-     << g.num_cells() << "\" NodesPerElement=\"" << nodes_per_cell(g.topology) << "\">\n";
-  if (g.connectivity) {
+     << g.num_cells() << "\" NodesPerElement=\"" << nodes_per_cell(g.topology) << "\"";
+  if (g.num_cells() == 0) {
+    // No cells: the XDMF 3 readers take a topology without data (a zero-length data item
+    // they refuse).
+    os << "/>\n";
+  } else if (g.connectivity) {
+    os << ">\n";
     data_item(os, in2, *g.connectivity, xdmf_path);
+  } else if (g.vertex_ids) {
+    const Index n = g.num_nodes();
+    os << ">\n"
+       << in2 << "<DataItem ItemType=\"HyperSlab\" Dimensions=\"" << n << "\" Type=\"HyperSlab\">\n"
+       << in2 << "  <DataItem Dimensions=\"3 1\" Format=\"XML\">0 1 " << n << "</DataItem>\n";
+    data_item(os, in2 + "  ", *g.vertex_ids, xdmf_path);
+    os << in2 << "</DataItem>\n";
   } else {
+    os << ">\n";
     // Readers want explicit connectivity even for points: 0..n-1 inline.
     const Index n = g.num_nodes();
     os << in2 << "<DataItem Dimensions=\"" << n
@@ -120,7 +135,7 @@ void grid_xml(std::ostringstream& os, const std::string& indent, const XdmfGrid&
     for (Index i = 0; i < n; ++i) os << (i % 20 == 0 ? "\n" + in2 + "  " : " ") << i;
     os << "\n" << in2 << "</DataItem>\n";
   }
-  os << in1 << "</Topology>\n";
+  if (g.num_cells() > 0) os << in1 << "</Topology>\n";
   os << in1 << "<Geometry GeometryType=\"XYZ\">\n";
   data_item(os, in2, g.geometry, xdmf_path);
   os << in1 << "</Geometry>\n";
@@ -128,6 +143,8 @@ void grid_xml(std::ostringstream& os, const std::string& indent, const XdmfGrid&
     os << in1 << "<Attribute Name=\"" << xml_escape(a.name) << "\" AttributeType=\""
        << attribute_type(a.data.dims) << "\" Center=\""
        << (a.center == XdmfCenter::node ? "Node" : "Cell") << "\">\n";
+    if (!a.unit.empty())
+      os << in2 << "<Information Name=\"unit\" Value=\"" << xml_escape(a.unit) << "\"/>\n";
     data_item(os, in2, a.data, xdmf_path);
     os << in1 << "</Attribute>\n";
   }
@@ -172,8 +189,16 @@ void XdmfWriter::add_grid(XdmfGrid grid) {
   if (geo.dims.size() != 2 || geo.dims[1] != 3 || geo.number != XdmfNumber::float64)
     throw_runtime(describe(grid, geo), " has shape ", h5::to_string(geo.dims),
                   ", expected (nodes,3) float64 geometry");
-  if (grid.num_nodes() == 0)
+  if (grid.num_nodes() == 0 && steps_.empty())
     throw_runtime("XDMF grid '", grid.name, "' has no nodes: leave it out");
+  if (grid.vertex_ids) {
+    const XdmfDataRef& v = *grid.vertex_ids;
+    if (grid.topology != XdmfTopology::polyvertex || grid.connectivity || v.dims.size() != 1 ||
+        v.number == XdmfNumber::float64 || v.dims[0] < grid.num_nodes())
+      throw_runtime(describe(grid, v), " has shape ", h5::to_string(v.dims),
+                    ", expected a 1-D integer vertex list of at least ", grid.num_nodes(),
+                    " entries for a Polyvertex grid without connectivity");
+  }
   if (grid.connectivity) {
     const XdmfDataRef& c = *grid.connectivity;
     if (c.dims.size() != 2 || c.dims[1] != nodes_per_cell(grid.topology) ||
@@ -184,8 +209,8 @@ void XdmfWriter::add_grid(XdmfGrid grid) {
     throw_runtime("XDMF grid '", grid.name, "': a ", topology_name(grid.topology),
                   " grid needs a connectivity dataset");
   }
-  if (grid.num_cells() == 0)
-    throw_runtime("XDMF grid '", grid.name, "' has no cells: leave it out");
+  if (grid.num_cells() == 0 && grid.num_nodes() > 0 && steps_.empty())
+    throw_runtime("XDMF grid '", grid.name, "' has nodes but no cells: leave it out");
   for (const XdmfAttribute& a : grid.attributes) {
     const Index want = a.center == XdmfCenter::node ? grid.num_nodes() : grid.num_cells();
     if (a.data.dims.empty() || a.data.dims.size() > 2 || a.data.dims[0] != want)
@@ -205,13 +230,75 @@ void XdmfWriter::begin_time_step(double time) {
   steps_.push_back({time, {}});
 }
 
-std::string XdmfWriter::xml(const fs::path& xdmf_path) const {
+namespace {
+
+// One temporal collection named `name` of the grids named so, one unnamed spatial
+// collection per step: unnamed, so the XDMF 3 readers do not number the grid's name apart
+// in each step.
+void grid_series_xml(std::ostringstream& os, const std::string& name,
+                     const std::vector<std::pair<double, const XdmfGrid*>>& series,
+                     const fs::path& xdmf_path) {
+  os << "    <Grid Name=\"" << xml_escape(name)
+     << "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const auto& [time, g] : series) {
+    os << "      <Grid GridType=\"Collection\" CollectionType=\"Spatial\">\n"
+       << "        <Time Value=\"" << shortest_double(time) << "\"/>\n";
+    grid_xml(os, "        ", *g, xdmf_path);
+    os << "      </Grid>\n";
+  }
+  os << "    </Grid>\n";
+}
+
+const char* xml_head = "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+                       "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
+                       "  <Domain>\n";
+const char* xml_tail = "  </Domain>\n</Xdmf>\n";
+
+} // namespace
+
+std::vector<std::pair<double, const XdmfGrid*>>
+XdmfWriter::series_of(const std::string& grid) const {
+  std::vector<std::pair<double, const XdmfGrid*>> out;
+  for (const Step& s : steps_) {
+    const XdmfGrid* found = nullptr;
+    for (const XdmfGrid& g : s.grids)
+      if (g.name == grid) found = &g;
+    if (!found)
+      throw_runtime("XDMF: time step ", s.time, " has no grid '", grid,
+                    "' (by-grid layout needs every grid in every step)");
+    out.emplace_back(s.time, found);
+  }
+  return out;
+}
+
+bool XdmfWriter::every_step_has(const std::string& grid) const {
+  for (const Step& s : steps_)
+    if (std::none_of(s.grids.begin(), s.grids.end(),
+                     [&](const XdmfGrid& g) { return g.name == grid; }))
+      return false;
+  return true;
+}
+
+std::string XdmfWriter::xml_of_grid(const fs::path& xdmf_path, const std::string& grid) const {
+  // The grids straight in the temporal collection: with no spatial collection around them
+  // the flattening reader too gives the grid itself.
   std::ostringstream os;
-  os << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
-     << "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
-     << "  <Domain>\n";
+  os << xml_head << "    <Grid Name=\"" << xml_escape(grid)
+     << "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const auto& [time, g] : series_of(grid)) grid_xml(os, "      ", *g, xdmf_path, &time);
+  os << "    </Grid>\n" << xml_tail;
+  return os.str();
+}
+
+std::string XdmfWriter::xml(const fs::path& xdmf_path, XdmfLayout layout) const {
+  std::ostringstream os;
+  os << xml_head;
   for (const XdmfGrid& g : static_grids_) grid_xml(os, "    ", g, xdmf_path);
-  if (!steps_.empty()) {
+  if (layout == XdmfLayout::by_grid && !steps_.empty()) {
+    std::vector<std::string> names;
+    for (const XdmfGrid& g : steps_.front().grids) names.push_back(g.name);
+    for (const std::string& name : names) grid_series_xml(os, name, series_of(name), xdmf_path);
+  } else if (!steps_.empty()) {
     os << "    <Grid Name=\"time series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (std::size_t k = 0; k < steps_.size(); ++k) {
       const Step& s = steps_[k];
@@ -223,7 +310,7 @@ std::string XdmfWriter::xml(const fs::path& xdmf_path) const {
     }
     os << "    </Grid>\n";
   }
-  os << "  </Domain>\n</Xdmf>\n";
+  os << xml_tail;
   return os.str();
 }
 
@@ -241,20 +328,21 @@ void write_packing_xdmf(const fs::path& xdmf_path, const fs::path& h5_path,
 
   XdmfWriter w;
   if (n > 0) {
-    XdmfGrid particles{"particles", XdmfTopology::polyvertex, centres, std::nullopt, {}};
-    particles.attributes.push_back(
-        {"radius", XdmfCenter::node, {h5_path, "/particles/radius", {n}, XdmfNumber::float64}});
+    XdmfGrid particles{"particles", XdmfTopology::polyvertex, centres, std::nullopt, {}, {}};
+    particles.attributes.push_back({"radius",
+                                    XdmfCenter::node,
+                                    {h5_path, "/particles/radius", {n}, XdmfNumber::float64},
+                                    "m"});
     particles.attributes.push_back({"on_boundary",
                                     XdmfCenter::node,
-                                    {h5_path, "/particles/on_boundary", {n}, XdmfNumber::uint8}});
+                                    {h5_path, "/particles/on_boundary", {n}, XdmfNumber::uint8},
+                                    "1"});
     w.add_grid(particles);
   }
   if (n > 0 && m > 0) {
-    XdmfGrid bonds{"bonds",
-                   XdmfTopology::polyline,
-                   centres,
-                   XdmfDataRef{h5_path, "/bonds/pairs", {m, 2}, XdmfNumber::int64},
-                   {}};
+    XdmfGrid bonds{"bonds", XdmfTopology::polyline,
+                   centres, XdmfDataRef{h5_path, "/bonds/pairs", {m, 2}, XdmfNumber::int64},
+                   {},      {}};
     w.add_grid(bonds);
   }
   if (v > 0 && t > 0) {
@@ -262,6 +350,7 @@ void write_packing_xdmf(const fs::path& xdmf_path, const fs::path& h5_path,
                    XdmfTopology::triangle,
                    {h5_path, "/shell/vertices", {v, 3}, XdmfNumber::float64},
                    XdmfDataRef{h5_path, "/shell/triangles", {t, 3}, XdmfNumber::int64},
+                   {},
                    {}};
     w.add_grid(shell);
   }

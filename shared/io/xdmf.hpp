@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace fdem {
@@ -59,6 +60,7 @@ struct XdmfAttribute {
   std::string name;
   XdmfCenter center = XdmfCenter::node;
   XdmfDataRef data; // first extent = number of nodes or cells
+  std::string unit; // SI unit ("m", "m/s", "1" for ratios), as <Information Name="unit">
 };
 
 struct XdmfGrid {
@@ -66,29 +68,48 @@ struct XdmfGrid {
   XdmfTopology topology = XdmfTopology::polyvertex;
   XdmfDataRef geometry; // (nodes, 3) float64, XYZ
   // (cells, nodes_per_cell) integers into geometry's rows. A polyvertex grid
-  // may leave it empty: one vertex per node.
+  // may leave it empty: one vertex per node, listed by `vertex_ids` or inline.
   std::optional<XdmfDataRef> connectivity;
   std::vector<XdmfAttribute> attributes;
+  // Polyvertex without connectivity: a 1-D integer dataset 0, 1, 2, … at least as long as
+  // the grid has nodes; its first entries are the vertex list (an XDMF hyperslab), so the
+  // list is neither inline nor stored per grid. Without it the list is written inline.
+  std::optional<XdmfDataRef> vertex_ids;
 
   Index num_nodes() const;
   Index num_cells() const;
 };
+
+// How the time steps are laid out. by_step: one temporal collection whose steps are spatial
+// collections of the step's grids (named by the step). by_grid: one temporal collection per
+// grid name, each step an unnamed spatial collection holding that grid, so every XDMF
+// reader of ParaView 5.11 but the flattening Xdmf3ReaderS keeps the names from step to step
+// (docs/results_format.md, "Opening results in ParaView"); every step must then hold the
+// same grid names.
+enum class XdmfLayout { by_step, by_grid };
 
 class XdmfWriter {
 public:
   // Checks the grid's shapes (geometry (n,3), connectivity (c, nodes per
   // cell), each attribute's first extent) and throws RuntimeError on a
   // mismatch: that is a bug in the caller, and a file ParaView would reject.
-  // Goes to the current time step, or to the static part if none was begun.
+  // Goes to the current time step, or to the static part if none was begun. A grid with
+  // no nodes is allowed in a time step (by_grid keeps a grid's name in every step).
   void add_grid(XdmfGrid grid);
   // Starts a time step; times must increase strictly.
   void begin_time_step(double time);
 
   std::size_t num_time_steps() const { return steps_.size(); }
+  // Whether every time step holds a grid named `grid` (what by_grid needs).
+  bool every_step_has(const std::string& grid) const;
 
   // The XML as it would be written to `xdmf_path` (references relative to its
   // directory).
-  std::string xml(const std::filesystem::path& xdmf_path) const;
+  std::string xml(const std::filesystem::path& xdmf_path,
+                  XdmfLayout layout = XdmfLayout::by_step) const;
+  // by_grid restricted to the grids named `grid`: a file of one dataset per step, which
+  // every reader opens as that dataset.
+  std::string xml_of_grid(const std::filesystem::path& xdmf_path, const std::string& grid) const;
   // Atomic (write_text_atomically).
   void write(const std::filesystem::path& xdmf_path) const;
 
@@ -97,6 +118,9 @@ private:
     double time;
     std::vector<XdmfGrid> grids;
   };
+  // The grid named `grid` in every step, with the step's time (RuntimeError if a step has
+  // none).
+  std::vector<std::pair<double, const XdmfGrid*>> series_of(const std::string& grid) const;
   std::vector<XdmfGrid> static_grids_;
   std::vector<Step> steps_;
 };

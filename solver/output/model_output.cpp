@@ -3,6 +3,7 @@
 #include "solver/fem/gauss_fields.hpp"
 
 #include <algorithm>
+#include <limits>
 
 namespace fdem {
 
@@ -80,7 +81,11 @@ void add_de_part(const DemModel& de, const CouplingInterface& iface, FrameData& 
     const double l =
         (ps.position.row(beams.pairs(b, 1)) - ps.position.row(beams.pairs(b, 0))).norm();
     const double l0 = beams.section[static_cast<std::size_t>(b)].length;
-    f.beam_axial_strain[b] = (l - l0) / l0;
+    // A broken beam has no strain: NaN, which a viewer's colour map leaves out (its ends'
+    // distance after the break would swamp the scale; docs/results_format.md).
+    f.beam_axial_strain[b] = beams.broken[static_cast<std::size_t>(b)]
+                                 ? std::numeric_limits<double>::quiet_NaN()
+                                 : (l - l0) / l0;
   }
 }
 

@@ -34,6 +34,8 @@ std::string frame_group(Index k) {
   return "/frames/" + std::to_string(k);
 }
 
+constexpr const char* vertex_ids_dataset = "/xdmf/vertex_ids";
+
 // What the .xdmf needs to know of a frame besides what the file says.
 struct FrameInfo {
   double time = 0.0;
@@ -158,24 +160,51 @@ struct ResultsWriter::Impl {
     h.write_attribute(g, "time", f.time);
     FrameInfo info{f.time, f.fe_type, f.fe_elements.rows() > 0, f.de_position.rows() > 0,
                    f.beam_pairs.rows() > 0};
-    if (info.has_fe) {
-      h.write(g + "/fe/nodes", f.fe_nodes);
-      h.write(g + "/fe/displacement", f.fe_displacement);
-      h.write(g + "/fe/elements", f.fe_elements);
-      h.write(g + "/fe/max_principal_strain", f.fe_max_principal_strain);
-    }
-    if (info.has_de) {
-      h.write(g + "/de/position", f.de_position);
-      h.write(g + "/de/radius", f.de_radius);
-      h.write(g + "/de/velocity", f.de_velocity);
-      h.write(g + "/de/rotation", f.de_rotation);
-      h.write(g + "/de/coupled", std::span<const std::uint8_t>(f.de_coupled));
-      // Written even without beams (0 rows) so a DE frame always has the same datasets.
-      h.write(g + "/beams/pairs", f.beam_pairs);
-      h.write(g + "/beams/broken", std::span<const std::uint8_t>(f.beam_broken));
-      h.write(g + "/beams/axial_strain", f.beam_axial_strain);
-    }
+    // Every frame holds all three parts, empty where there is nothing, so a viewer's
+    // pipeline set up on one frame finds the same blocks in the next.
+    const MatX3d fe_position = f.fe_nodes + f.fe_displacement;
+    MatXi elements = f.fe_elements;
+    if (elements.rows() == 0) elements.resize(0, f.fe_type == ElementType::H8 ? 8 : 4);
+    h.write(g + "/fe/nodes", f.fe_nodes);
+    h.write(g + "/fe/displacement", f.fe_displacement);
+    h.write(g + "/fe/position", fe_position);
+    h.write(g + "/fe/elements", elements);
+    h.write(g + "/fe/max_principal_strain", f.fe_max_principal_strain);
+    h.write(g + "/de/position", f.de_position);
+    h.write(g + "/de/radius", f.de_radius);
+    h.write(g + "/de/diameter", Eigen::VectorXd(2.0 * f.de_radius));
+    h.write(g + "/de/velocity", f.de_velocity);
+    h.write(g + "/de/rotation", f.de_rotation);
+    h.write(g + "/de/rotation_vector", rotation_vectors(f.de_rotation));
+    h.write(g + "/de/coupled", std::span<const std::uint8_t>(f.de_coupled));
+    h.write(g + "/beams/pairs", f.beam_pairs);
+    h.write(g + "/beams/broken", std::span<const std::uint8_t>(f.beam_broken));
+    h.write(g + "/beams/axial_strain", f.beam_axial_strain);
     frames.push_back(info);
+  }
+
+  // θ = angle × axis of each unit quaternion row (w, x, y, z).
+  static MatX3d
+  rotation_vectors(const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>& q) {
+    MatX3d theta(q.rows(), 3);
+    for (Index p = 0; p < q.rows(); ++p)
+      theta.row(p) =
+          rotation_vector_from_quat(Quat(q(p, 0), q(p, 1), q(p, 2), q(p, 3))).transpose();
+    return theta;
+  }
+
+  // The ids 0, 1, 2, … the .xdmf lists DE vertices from (a hyperslab per frame, not a
+  // list per frame), as many as the largest DE count of a frame.
+  void write_vertex_ids() {
+    h5::File& h = *file;
+    Index most = 0;
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      const std::string d = frame_group(Index(k)) + "/de/position";
+      if (h.exists(d)) most = std::max(most, h.shape(d)[0]);
+    }
+    std::vector<std::int64_t> ids(static_cast<std::size_t>(most));
+    for (Index i = 0; i < most; ++i) ids[static_cast<std::size_t>(i)] = i;
+    h.write(vertex_ids_dataset, std::span<const std::int64_t>(ids));
   }
 
   void write_history() {
@@ -238,53 +267,79 @@ struct ResultsWriter::Impl {
   // disagree with the data.
   // The XML for `xdmf_path`, read from the closed .partial, naming `h5_path` (which the
   // .partial becomes).
-  std::string xdmf_text(const fs::path& h5_path, const fs::path& xdmf_path) const {
+  // The grids of every frame, read back from the closed .partial, naming `h5_path` (which
+  // the .partial becomes). Frames written before every frame held all three parts (a run
+  // resumed from an older checkpoint) show what they hold.
+  XdmfWriter xdmf_grids(const fs::path& h5_path) const {
     const h5::File h = h5::File::open_read(partial);
-    const auto xdmf_ref = [&](const h5::File& file, const std::string& dataset) {
-      XdmfDataRef r = fdem::xdmf_ref(file, dataset);
+    const auto ref = [&](const std::string& dataset) {
+      XdmfDataRef r = fdem::xdmf_ref(h, dataset);
       r.file = h5_path;
       return r;
     };
+    const auto attribute = [&](XdmfGrid& grid, const char* name, XdmfCenter center,
+                               const std::string& dataset, const char* unit) {
+      if (h.exists(dataset)) grid.attributes.push_back({name, center, ref(dataset), unit});
+    };
+    const std::optional<XdmfDataRef> vertex_ids =
+        h.exists(vertex_ids_dataset) ? std::optional(ref(vertex_ids_dataset)) : std::nullopt;
     XdmfWriter w;
     for (std::size_t k = 0; k < frames.size(); ++k) {
       const FrameInfo& info = frames[k];
       const std::string g = frame_group(Index(k));
       w.begin_time_step(info.time);
-      if (info.has_fe) {
+      if (h.exists(g + "/fe/elements")) {
         XdmfGrid fe{"fe",
                     info.fe_type == ElementType::H8 ? XdmfTopology::hexahedron
                                                     : XdmfTopology::tetrahedron,
-                    xdmf_ref(h, g + "/fe/nodes"),
-                    xdmf_ref(h, g + "/fe/elements"),
+                    ref(h.exists(g + "/fe/position") ? g + "/fe/position" : g + "/fe/nodes"),
+                    ref(g + "/fe/elements"),
+                    {},
                     {}};
-        fe.attributes.push_back(
-            {"displacement", XdmfCenter::node, xdmf_ref(h, g + "/fe/displacement")});
-        fe.attributes.push_back({"max_principal_strain", XdmfCenter::cell,
-                                 xdmf_ref(h, g + "/fe/max_principal_strain")});
+        attribute(fe, "displacement", XdmfCenter::node, g + "/fe/displacement", "m");
+        attribute(fe, "reference_position", XdmfCenter::node, g + "/fe/nodes", "m");
+        attribute(fe, "max_principal_strain", XdmfCenter::cell, g + "/fe/max_principal_strain",
+                  "1");
         w.add_grid(std::move(fe));
       }
-      if (info.has_de) {
-        const XdmfDataRef centres = xdmf_ref(h, g + "/de/position");
-        XdmfGrid de{"de", XdmfTopology::polyvertex, centres, std::nullopt, {}};
-        de.attributes.push_back({"radius", XdmfCenter::node, xdmf_ref(h, g + "/de/radius")});
-        de.attributes.push_back({"velocity", XdmfCenter::node, xdmf_ref(h, g + "/de/velocity")});
-        de.attributes.push_back({"rotation", XdmfCenter::node, xdmf_ref(h, g + "/de/rotation")});
-        de.attributes.push_back({"coupled", XdmfCenter::node, xdmf_ref(h, g + "/de/coupled")});
+      if (h.exists(g + "/de/position")) {
+        const XdmfDataRef centres = ref(g + "/de/position");
+        XdmfGrid de{"de", XdmfTopology::polyvertex, centres, std::nullopt, {}, vertex_ids};
+        attribute(de, "radius", XdmfCenter::node, g + "/de/radius", "m");
+        attribute(de, "diameter", XdmfCenter::node, g + "/de/diameter", "m");
+        attribute(de, "velocity", XdmfCenter::node, g + "/de/velocity", "m/s");
+        attribute(de, "rotation", XdmfCenter::node, g + "/de/rotation", "1");
+        attribute(de, "rotation_vector", XdmfCenter::node, g + "/de/rotation_vector", "rad");
+        attribute(de, "coupled", XdmfCenter::node, g + "/de/coupled", "1");
         w.add_grid(std::move(de));
-        if (info.has_beams) {
-          XdmfGrid beams{
-              "beams", XdmfTopology::polyline, centres, xdmf_ref(h, g + "/beams/pairs"), {}};
-          beams.attributes.push_back(
-              {"broken", XdmfCenter::cell, xdmf_ref(h, g + "/beams/broken")});
-          beams.attributes.push_back(
-              {"axial_strain", XdmfCenter::cell, xdmf_ref(h, g + "/beams/axial_strain")});
+        if (h.exists(g + "/beams/pairs") && (info.has_beams || h.exists(g + "/de/diameter"))) {
+          XdmfGrid beams{"beams", XdmfTopology::polyline, centres, ref(g + "/beams/pairs"), {}, {}};
+          attribute(beams, "broken", XdmfCenter::cell, g + "/beams/broken", "1");
+          attribute(beams, "axial_strain", XdmfCenter::cell, g + "/beams/axial_strain", "1");
           w.add_grid(std::move(beams));
         }
       }
     }
-    return w.xml(xdmf_path);
+    return w;
   }
 };
+
+// The .xdmf files of a run: results.xdmf with the three parts as named blocks, and one
+// file per part (results_fe.xdmf, …), which every ParaView reader opens as one dataset.
+std::vector<std::pair<fs::path, std::string>> xdmf_files(const XdmfWriter& w, const fs::path& dir) {
+  std::vector<std::pair<fs::path, std::string>> out;
+  const bool complete = w.num_time_steps() > 0 && w.every_step_has("fe") &&
+                        w.every_step_has("de") && w.every_step_has("beams");
+  out.emplace_back(
+      dir / "results.xdmf",
+      w.xml(dir / "results.xdmf", complete ? XdmfLayout::by_grid : XdmfLayout::by_step));
+  if (complete)
+    for (const char* part : {"fe", "de", "beams"}) {
+      const fs::path file = dir / cat("results_", part, ".xdmf");
+      out.emplace_back(file, w.xml_of_grid(file, part));
+    }
+  return out;
+}
 
 ResultsWriter::ResultsWriter(fs::path out_dir, ResultsMeta meta) : impl_(std::make_unique<Impl>()) {
   std::error_code ec;
@@ -503,15 +558,17 @@ void ResultsWriter::finish(const Summary& summary) {
   // A failure below is not retried; the destructor removes the .partial.
   impl_->write_history();
   impl_->write_events();
+  impl_->write_vertex_ids();
   impl_->file->close();
   impl_->file.reset();
   impl_->finished = true;
-  const fs::path h5_path = impl_->dir / "results.h5", xdmf_path = impl_->dir / "results.xdmf";
+  const fs::path h5_path = impl_->dir / "results.h5";
   try {
-    const std::string xml = impl_->xdmf_text(h5_path, xdmf_path);
-    // The .partial becomes results.h5's temporary; the three files are replaced together
-    // once all three are complete, so a full disk leaves the previous results as they were.
-    const AtomicWrite files[] = {
+    const std::vector<std::pair<fs::path, std::string>> xdmf =
+        xdmf_files(impl_->xdmf_grids(h5_path), impl_->dir);
+    // The .partial becomes results.h5's temporary; the files are replaced together once
+    // all are complete, so a full disk leaves the previous results as they were.
+    std::vector<AtomicWrite> files{
         {h5_path,
          [&](const fs::path& tmp) {
            std::error_code ec;
@@ -520,8 +577,9 @@ void ResultsWriter::finish(const Summary& summary) {
              throw_runtime("cannot rename ", impl_->partial.string(), " to ", tmp.string(), ": ",
                            ec.message());
          }},
-        {xdmf_path, [&](const fs::path& tmp) { write_text_file(tmp, xml); }},
         {impl_->dir / "summary.json", [&](const fs::path& tmp) { write_text_file(tmp, json); }}};
+    for (const auto& [path, xml] : xdmf)
+      files.push_back({path, [&xml](const fs::path& tmp) { write_text_file(tmp, xml); }});
     write_atomically_together(files);
   } catch (...) {
     std::error_code ec;

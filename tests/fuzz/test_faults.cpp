@@ -145,7 +145,9 @@ TEST(Faults, ASecondRunIntoADirectoryInUseIsRefusedAndTheFirstFinishes) {
   for (int i = 0; i < 12000 && read_bytes(rc).empty(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_EQ(read_bytes(rc), "0\n");
-  EXPECT_EQ(listing(out), (std::vector<std::string>{"results.h5", "results.xdmf", "summary.json"}));
+  EXPECT_EQ(listing(out),
+            (std::vector<std::string>{"results.h5", "results.xdmf", "results_beams.xdmf",
+                                      "results_de.xdmf", "results_fe.xdmf", "summary.json"}));
 }
 
 TEST(Faults, ACheckpointOfAnotherCaseIsNeverLeftBesideNewResults) {

@@ -177,11 +177,9 @@ TEST(Xdmf, MeshParticlesBondsAndTimeSeries) {
   const h5::File f = h5::File::open_read(h5_path);
 
   XdmfWriter w;
-  XdmfGrid tet{"tet",
-               XdmfTopology::tetrahedron,
-               xdmf_ref(f, "/tet/nodes"),
-               xdmf_ref(f, "/tet/elements"),
-               {}};
+  XdmfGrid tet{
+      "tet", XdmfTopology::tetrahedron, xdmf_ref(f, "/tet/nodes"), xdmf_ref(f, "/tet/elements"), {},
+      {}};
   w.add_grid(tet);
   const double times[3] = {0.0, 0.5, 1.25};
   for (int k = 0; k < 3; ++k) {
@@ -191,23 +189,27 @@ TEST(Xdmf, MeshParticlesBondsAndTimeSeries) {
                 XdmfTopology::hexahedron,
                 xdmf_ref(f, "/mesh/nodes"),
                 xdmf_ref(f, "/mesh/elements"),
+                {},
                 {}};
     fe.attributes.push_back(
-        {"displacement", XdmfCenter::node, xdmf_ref(f, frame + "/fe/displacement")});
+        {"displacement", XdmfCenter::node, xdmf_ref(f, frame + "/fe/displacement"), "m"});
     fe.attributes.push_back(
-        {"max_principal_strain", XdmfCenter::cell, xdmf_ref(f, "/mesh/max_principal_strain")});
+        {"max_principal_strain", XdmfCenter::cell, xdmf_ref(f, "/mesh/max_principal_strain"), ""});
     w.add_grid(fe);
     XdmfGrid de{
-        "de", XdmfTopology::polyvertex, xdmf_ref(f, frame + "/de/position"), std::nullopt, {}};
-    de.attributes.push_back({"radius", XdmfCenter::node, xdmf_ref(f, frame + "/de/radius")});
-    de.attributes.push_back({"rotation", XdmfCenter::node, xdmf_ref(f, frame + "/de/rotation")});
+        "de", XdmfTopology::polyvertex, xdmf_ref(f, frame + "/de/position"), std::nullopt, {}, {}};
+    de.attributes.push_back({"radius", XdmfCenter::node, xdmf_ref(f, frame + "/de/radius"), "m"});
+    de.attributes.push_back(
+        {"rotation", XdmfCenter::node, xdmf_ref(f, frame + "/de/rotation"), ""});
     w.add_grid(de);
     XdmfGrid beams{"beams",
                    XdmfTopology::polyline,
                    xdmf_ref(f, frame + "/de/position"),
                    xdmf_ref(f, frame + "/beams/pairs"),
+                   {},
                    {}};
-    beams.attributes.push_back({"broken", XdmfCenter::cell, xdmf_ref(f, frame + "/beams/broken")});
+    beams.attributes.push_back(
+        {"broken", XdmfCenter::cell, xdmf_ref(f, frame + "/beams/broken"), ""});
     w.add_grid(beams);
   }
   EXPECT_EQ(w.num_time_steps(), 3u);
@@ -306,6 +308,7 @@ TEST(Xdmf, WriterRefusesInconsistentGrids) {
                                    XdmfTopology::polyvertex,
                                    XdmfDataRef{h5, "/n", {8, 2}, XdmfNumber::float64},
                                    std::nullopt,
+                                   {},
                                    {}});
                      }),
                      "flat", "(8,2)", "(nodes,3)");
@@ -314,27 +317,30 @@ TEST(Xdmf, WriterRefusesInconsistentGrids) {
                                    XdmfTopology::hexahedron,
                                    nodes,
                                    XdmfDataRef{h5, "/e", {1, 4}, XdmfNumber::int64},
+                                   {},
                                    {}});
                      }),
                      "hex", "(1,4)", "(cells,8)");
   EXPECT_MESSAGE_HAS(message_of<RuntimeError>([&] {
-                       w.add_grid({"lines", XdmfTopology::polyline, nodes, std::nullopt, {}});
+                       w.add_grid({"lines", XdmfTopology::polyline, nodes, std::nullopt, {}, {}});
                      }),
                      "lines", "connectivity");
-  EXPECT_MESSAGE_HAS(message_of<RuntimeError>([&] {
-                       w.add_grid(
-                           {"pts",
-                            XdmfTopology::polyvertex,
-                            nodes,
-                            std::nullopt,
-                            {{"radius", XdmfCenter::node, {h5, "/r", {7}, XdmfNumber::float64}}}});
-                     }),
-                     "pts", "radius", "(7)", "first extent 8");
+  EXPECT_MESSAGE_HAS(
+      message_of<RuntimeError>([&] {
+        w.add_grid({"pts",
+                    XdmfTopology::polyvertex,
+                    nodes,
+                    std::nullopt,
+                    {{"radius", XdmfCenter::node, {h5, "/r", {7}, XdmfNumber::float64}, "m"}},
+                    {}});
+      }),
+      "pts", "radius", "(7)", "first extent 8");
   EXPECT_MESSAGE_HAS(message_of<RuntimeError>([&] {
                        w.add_grid({"none",
                                    XdmfTopology::polyvertex,
                                    XdmfDataRef{h5, "/n", {0, 3}, XdmfNumber::float64},
                                    std::nullopt,
+                                   {},
                                    {}});
                      }),
                      "none", "no nodes");
@@ -352,8 +358,12 @@ TEST(Xdmf, EscapesNamesInXml) {
   }
   const h5::File f = h5::File::open_read(dir / "a&b.h5");
   XdmfWriter w;
-  w.add_grid(
-      {"<particles> & \"friends\"", XdmfTopology::polyvertex, xdmf_ref(f, "/p"), std::nullopt, {}});
+  w.add_grid({"<particles> & \"friends\"",
+              XdmfTopology::polyvertex,
+              xdmf_ref(f, "/p"),
+              std::nullopt,
+              {},
+              {}});
   w.write(dir / "x.xdmf");
   const std::string xml = read_bytes(dir / "x.xdmf");
   EXPECT_NE(xml.find("Name=\"&lt;particles&gt; &amp; &quot;friends&quot;\""), std::string::npos);

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -254,25 +255,46 @@ std::vector<XdmfItem> hdf_items(const std::string& xml) {
   return items;
 }
 
-std::vector<double> xdmf_times(const std::string& xml) {
-  std::vector<double> t;
-  for (std::size_t at = xml.find("<Time "); at != std::string::npos;
-       at = xml.find("<Time ", at + 1))
-    t.push_back(std::stod(xml_attribute(xml.substr(at, xml.find('>', at) - at), "Value")));
-  return t;
+// The times of each top-level temporal collection (one per part: fe, de, beams), by name.
+std::map<std::string, std::vector<double>> xdmf_part_times(const std::string& xml) {
+  std::map<std::string, std::vector<double>> out;
+  std::string part;
+  for (std::size_t at = xml.find('<'); at != std::string::npos; at = xml.find('<', at + 1)) {
+    const std::string tag = xml.substr(at, xml.find('>', at) - at);
+    if (tag.rfind("<Grid ", 0) == 0 && xml_attribute(tag, "CollectionType") == "Temporal")
+      part = xml_attribute(tag, "Name");
+    else if (tag.rfind("<Time ", 0) == 0)
+      out[part].push_back(std::stod(xml_attribute(tag, "Value")));
+  }
+  return out;
 }
 
-// Grid names (Uniform grids) per time step, in order.
-std::vector<std::vector<std::string>> xdmf_step_grids(const std::string& xml) {
-  std::vector<std::vector<std::string>> steps;
-  for (std::size_t at = xml.find("<Grid "); at != std::string::npos;
-       at = xml.find("<Grid ", at + 1)) {
+// The frame times, the same for every part.
+std::vector<double> xdmf_times(const std::string& xml) {
+  const auto parts = xdmf_part_times(xml);
+  EXPECT_EQ(parts.size(), 3u);
+  for (const auto& [name, times] : parts) EXPECT_EQ(times, parts.begin()->second) << name;
+  return parts.empty() ? std::vector<double>{} : parts.begin()->second;
+}
+
+// Per part, the number of its nodes and cells in each frame, from the XML.
+std::map<std::string, std::vector<std::array<Index, 2>>> xdmf_part_sizes(const std::string& xml) {
+  std::map<std::string, std::vector<std::array<Index, 2>>> out;
+  std::string part;
+  for (std::size_t at = xml.find('<'); at != std::string::npos; at = xml.find('<', at + 1)) {
     const std::string tag = xml.substr(at, xml.find('>', at) - at);
-    if (xml_attribute(tag, "CollectionType") == "Spatial") steps.emplace_back();
-    if (xml_attribute(tag, "GridType") == "Uniform" && !steps.empty())
-      steps.back().push_back(xml_attribute(tag, "Name"));
+    if (tag.rfind("<Grid ", 0) == 0 && xml_attribute(tag, "CollectionType") == "Temporal")
+      part = xml_attribute(tag, "Name");
+    if (tag.rfind("<Topology ", 0) == 0)
+      out[part].push_back({-1, std::stol(xml_attribute(tag, "NumberOfElements"))});
+    if (tag.rfind("<Geometry ", 0) == 0) {
+      const std::size_t item = xml.find("<DataItem ", at);
+      std::istringstream dims(
+          xml_attribute(xml.substr(item, xml.find('>', item) - item), "Dimensions"));
+      dims >> out[part].back()[0];
+    }
   }
-  return steps;
+  return out;
 }
 
 // Every reference is "results.h5:/...", relative, and names a dataset of that
@@ -341,6 +363,18 @@ TEST(ResultsWriter, EveryDatasetRoundTrips) {
   EXPECT_EQ(f.read_vector<std::uint8_t>("/frames/0/de/coupled", 5), frame.de_coupled);
   const std::vector<double> axial = f.read_vector<double>("/frames/0/beams/axial_strain", 4);
   EXPECT_EQ(Eigen::Map<const Eigen::VectorXd>(axial.data(), 4), frame.beam_axial_strain);
+  // For viewers: the current FE geometry, DE diameters and rotation vectors θ = angle·axis.
+  EXPECT_EQ(f.read_matrix<double>("/frames/0/fe/position", 12, 3),
+            MatX3d(frame.fe_nodes + frame.fe_displacement));
+  const std::vector<double> diameter = f.read_vector<double>("/frames/0/de/diameter", 5);
+  EXPECT_EQ(Eigen::Map<const Eigen::VectorXd>(diameter.data(), 5),
+            Eigen::VectorXd(2.0 * frame.de_radius));
+  const auto theta = f.read_matrix<double, 3>("/frames/0/de/rotation_vector", 5, 3);
+  for (Index p = 0; p < 5; ++p) {
+    const auto& q = frame.de_rotation;
+    const Quat back = quat_from_rotation_vector(theta.row(p).transpose());
+    EXPECT_NEAR(std::abs(back.dot(Quat(q(p, 0), q(p, 1), q(p, 2), q(p, 3)))), 1.0, 1e-14) << p;
+  }
 
   EXPECT_EQ(f.read_vector<double>("/history/time", 3), (std::vector<double>{0.0, 0.1, 0.3}));
   const std::map<std::string, double HistoryRow::*> energies{
@@ -414,11 +448,15 @@ TEST(ResultsWriter, FramesAreNumberedInTimeOrderWithTheirTime) {
   }
   const std::string xml = read_bytes(dir / "results.xdmf");
   EXPECT_EQ(xdmf_times(xml), times);
-  // de: position and 4 attributes; beams: position again, pairs, broken, axial strain.
-  EXPECT_EQ(check_references(dir), 12 * (5 + 4));
+  // fe (empty): position, 3 attributes; de: position, vertex ids, 6 attributes; beams:
+  // position again, pairs, broken, axial strain.
+  EXPECT_EQ(check_references(dir), 12 * (4 + 8 + 4));
 }
 
-TEST(ResultsWriter, MixedFramesOmitTheAbsentPart) {
+// Frames with only FE, only DEs, both, or nothing left: every frame holds the three parts,
+// empty where there is nothing, and so does the .xdmf, so a viewer's pipeline set up on one
+// frame finds the same blocks in every other.
+TEST(ResultsWriter, EveryFrameHoldsTheThreePartsEmptyWhereThereIsNothing) {
   const fs::path dir = results_dir("mixed");
   {
     ResultsWriter w(dir, meta());
@@ -437,27 +475,41 @@ TEST(ResultsWriter, MixedFramesOmitTheAbsentPart) {
     w.finish({});
   }
   const h5::File f = h5::File::open_read(dir / "results.h5");
-  EXPECT_EQ(f.children("/frames/0"), std::vector<std::string>{"fe"});
+  using Names = std::vector<std::string>;
+  for (int k = 0; k < 4; ++k)
+    EXPECT_EQ(f.children(cat("/frames/", k)), (Names{"beams", "de", "fe"})) << k;
   EXPECT_EQ((f.read_matrix<std::int64_t>("/frames/0/fe/elements", 1, 4)).row(0),
             (Eigen::RowVector<Index, 4>(0, 1, 2, 3)));
-  EXPECT_EQ(f.children("/frames/1"), (std::vector<std::string>{"beams", "de"}));
+  EXPECT_EQ(f.shape("/frames/0/de/position"), (std::vector<Index>{0, 3}));
+  EXPECT_EQ(f.shape("/frames/1/fe/elements"), (std::vector<Index>{0, 8}));
   EXPECT_EQ(f.shape("/frames/1/beams/pairs"), (std::vector<Index>{0, 2}));
   EXPECT_EQ(f.shape("/frames/1/beams/broken"), (std::vector<Index>{0}));
-  EXPECT_EQ(f.children("/frames/2"), (std::vector<std::string>{"beams", "de", "fe"}));
-  EXPECT_TRUE(f.children("/frames/3").empty());
+  EXPECT_EQ(f.shape("/frames/3/fe/position"), (std::vector<Index>{0, 3}));
   EXPECT_EQ(f.read_attribute_double("/frames/3", "time"), 3.0);
 
   const std::string xml = read_bytes(dir / "results.xdmf");
-  EXPECT_NE(xml.find("CollectionType=\"Temporal\""), std::string::npos);
-  using Names = std::vector<std::string>;
-  EXPECT_EQ(xdmf_step_grids(xml), (std::vector<Names>{{"fe"}, {"de"}, {"fe", "de", "beams"}, {}}));
+  EXPECT_EQ(xdmf_times(xml), (std::vector<double>{0.0, 1.0, 2.0, 3.0}));
+  using Sizes = std::vector<std::array<Index, 2>>;
+  const auto sizes = xdmf_part_sizes(xml);
+  EXPECT_EQ(sizes.at("fe"), (Sizes{{4, 1}, {0, 0}, {12, 2}, {0, 0}}));
+  EXPECT_EQ(sizes.at("de"), (Sizes{{0, 0}, {5, 5}, {5, 5}, {0, 0}}));
+  EXPECT_EQ(sizes.at("beams"), (Sizes{{0, 0}, {5, 0}, {5, 4}, {0, 0}}));
   EXPECT_NE(xml.find("TopologyType=\"Tetrahedron\""), std::string::npos);
   EXPECT_NE(xml.find("TopologyType=\"Hexahedron\""), std::string::npos);
   EXPECT_NE(xml.find("TopologyType=\"Polyline\""), std::string::npos);
-  EXPECT_EQ(xdmf_times(xml), (std::vector<double>{0.0, 1.0, 2.0, 3.0}));
-  // fe: nodes, elements, 2 attributes; de: position, 4 attributes; beams: pairs,
-  // position again, broken, axial strain.
-  EXPECT_EQ(check_references(dir), 4 + 5 + (4 + 5 + 4));
+  // Frame by frame: fe 5 references with elements (position, elements, 3 attributes), 4
+  // without; de 8 with DEs (position, vertex ids, 6 attributes), 7 without; beams 4 with
+  // beams (position, pairs, broken, axial strain), 3 without.
+  EXPECT_EQ(check_references(dir), (5 + 7 + 3) + (4 + 8 + 3) + (5 + 8 + 4) + (4 + 7 + 3));
+  // One file per part, each the part's series alone.
+  for (const char* part : {"fe", "de", "beams"}) {
+    const std::string one = read_bytes(dir / cat("results_", part, ".xdmf"));
+    const auto times = xdmf_part_times(one);
+    ASSERT_EQ(times.size(), 1u) << part;
+    EXPECT_EQ(times.begin()->first, part);
+    EXPECT_EQ(times.begin()->second, (std::vector<double>{0.0, 1.0, 2.0, 3.0})) << part;
+    EXPECT_EQ(one.find("CollectionType=\"Spatial\""), std::string::npos) << part;
+  }
   EXPECT_NE(xml.find("Name=\"max_principal_strain\" AttributeType=\"Scalar\" Center=\"Cell\""),
             std::string::npos);
   EXPECT_NE(xml.find("Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\""),
@@ -630,7 +682,9 @@ TEST(ResultsWriter, FilesAppearOnlyAtFinish) {
   w.add_history(history_row(0.0));
   EXPECT_EQ(listing(dir), std::vector<std::string>{"results.h5.partial"});
   w.finish(summary());
-  EXPECT_EQ(listing(dir), (std::vector<std::string>{"results.h5", "results.xdmf", "summary.json"}));
+  EXPECT_EQ(listing(dir),
+            (std::vector<std::string>{"results.h5", "results.xdmf", "results_beams.xdmf",
+                                      "results_de.xdmf", "results_fe.xdmf", "summary.json"}));
   EXPECT_MESSAGE_HAS(message_of<RuntimeError>([&] { w.finish(summary()); }), "after finish()");
   EXPECT_MESSAGE_HAS(message_of<RuntimeError>([&] { w.add_frame(both_frame(1.0, 0.0)); }),
                      "after finish()");
@@ -665,7 +719,9 @@ TEST(ResultsWriter, UnfinishedRunLeavesThePreviousResults) {
     w.add_frame(both_frame(7.0, 0.0));
     w.finish({});
   }
-  EXPECT_EQ(listing(dir), (std::vector<std::string>{"results.h5", "results.xdmf", "summary.json"}));
+  EXPECT_EQ(listing(dir),
+            (std::vector<std::string>{"results.h5", "results.xdmf", "results_beams.xdmf",
+                                      "results_de.xdmf", "results_fe.xdmf", "summary.json"}));
   const h5::File f = h5::File::open_read(dir / "results.h5");
   EXPECT_EQ(f.children("/frames"), std::vector<std::string>{"0"});
   EXPECT_EQ(f.read_attribute_double("/frames/0", "time"), 7.0);

@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <sys/wait.h>
 
 #include <cstdlib>
@@ -107,6 +109,18 @@ std::map<std::string, std::vector<double>> results_data(const fs::path& file) {
   return out;
 }
 
+// Every dataset's values bit for bit (a broken beam's axial strain is NaN, which == would
+// call different from itself).
+bool same_bits(const std::map<std::string, std::vector<double>>& a,
+               const std::map<std::string, std::vector<double>>& b) {
+  if (a.size() != b.size()) return false;
+  for (auto i = a.begin(), j = b.begin(); i != a.end(); ++i, ++j)
+    if (i->first != j->first || i->second.size() != j->second.size() ||
+        std::memcmp(i->second.data(), j->second.data(), i->second.size() * sizeof(double)) != 0)
+      return false;
+  return true;
+}
+
 StateArchive state_without_timings(const fs::path& file) {
   StateArchive a = read_checkpoint(file).state;
   StateArchive out;
@@ -198,7 +212,7 @@ TEST_F(Restart, KilledDuringAWriteResumesBitwiseAcrossEvents) {
   const auto ra = results_data(tmp_ / "reference" / "results.h5");
   const auto rb = results_data(out / "results.h5");
   EXPECT_GT(ra.size(), 20u);
-  EXPECT_TRUE(ra == rb) << "results.h5 differ";
+  EXPECT_TRUE(same_bits(ra, rb)) << "results.h5 differ";
   // The frames came from the checkpoint, whose seals stay there.
   EXPECT_FALSE(
       h5::File::open_read(out / "results.h5").has_attribute("/frames/0", h5::attributes_checksum));
@@ -210,7 +224,8 @@ TEST_F(Restart, TwoThreadsGiveTheBitsOfOne) {
   const Outcome two = solver("run " + plate_args(out, 2));
   ASSERT_EQ(two.exit_code, 0) << two.output;
   expect_same_run(tmp_ / "reference", out);
-  EXPECT_TRUE(results_data(tmp_ / "reference" / "results.h5") == results_data(out / "results.h5"));
+  EXPECT_TRUE(
+      same_bits(results_data(tmp_ / "reference" / "results.h5"), results_data(out / "results.h5")));
 }
 
 TEST_F(Restart, DamagedCheckpointIsRefusedWithExit2) {

@@ -608,8 +608,9 @@ TEST(KalthoffCase, FirstSubstitutionAtTheTipAfterTheWaveArrives) {
   std::sort(frames.begin(), frames.end(),
             [](const std::string& a, const std::string& b) { return std::stoi(a) < std::stoi(b); });
   for (const std::string& k : frames) {
-    if (!f.exists("/frames/" + k + "/de/position")) continue;
+    // Every frame holds a DE part, empty before the first event.
     const MatX3d x = f.read_matrix<double, 3>("/frames/" + k + "/de/position", h5::Dim("N"), 3);
+    if (x.rows() == 0) continue;
     const Vec3 c = x.colwise().mean().transpose();
     std::printf("first DE frame %s: %lld DEs centred at (%.1f, %.1f) mm\n", k.c_str(),
                 static_cast<long long>(x.rows()), 1e3 * c.x(), 1e3 * c.y());
