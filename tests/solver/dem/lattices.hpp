@@ -90,4 +90,25 @@ inline Lattice cubic(Index nx, Index ny, Index nz, double a, double jitter,
   return l;
 }
 
+// A lattice's beams as a remeshing event lists them when DEs first_new… are added: the
+// beams among the old DEs first (`old_pairs`, in order), then the others (`all_pairs` holds
+// both).
+struct GrownPairs {
+  MatX2i old_pairs, all_pairs;
+};
+
+inline GrownPairs old_beams_first(const MatX2i& pairs, Index first_new) {
+  std::vector<std::array<Index, 2>> old_beams, new_beams;
+  for (Index b = 0; b < pairs.rows(); ++b)
+    (pairs(b, 1) < first_new ? old_beams : new_beams).push_back({pairs(b, 0), pairs(b, 1)});
+  GrownPairs g{MatX2i(static_cast<Index>(old_beams.size()), 2), MatX2i(pairs.rows(), 2)};
+  for (std::size_t b = 0; b < old_beams.size(); ++b) {
+    g.all_pairs.row(static_cast<Index>(b)) << old_beams[b][0], old_beams[b][1];
+    g.old_pairs.row(static_cast<Index>(b)) << old_beams[b][0], old_beams[b][1];
+  }
+  for (std::size_t b = 0; b < new_beams.size(); ++b)
+    g.all_pairs.row(static_cast<Index>(old_beams.size() + b)) << new_beams[b][0], new_beams[b][1];
+  return g;
+}
+
 } // namespace fdem::test

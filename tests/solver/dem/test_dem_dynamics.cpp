@@ -164,16 +164,7 @@ TEST(DemDynamics, CriticalStepAroundNewDesCompletesTheStepBefore) {
     const Index first_new = 5 * 5 * 2; // the upper two layers are new
     for (Index p = first_new; p < l.radius.size(); ++p) l.radius[p] *= scale;
     // Beams among the old DEs first, as the event's DE set lists them.
-    std::vector<std::array<Index, 2>> old_beams, new_beams;
-    for (Index b = 0; b < l.pairs.rows(); ++b)
-      (l.pairs(b, 1) < first_new ? old_beams : new_beams).push_back({l.pairs(b, 0), l.pairs(b, 1)});
-    MatX2i all_pairs(l.pairs.rows(), 2), old_pairs(static_cast<Index>(old_beams.size()), 2);
-    for (std::size_t b = 0; b < old_beams.size(); ++b) {
-      all_pairs.row(static_cast<Index>(b)) << old_beams[b][0], old_beams[b][1];
-      old_pairs.row(static_cast<Index>(b)) << old_beams[b][0], old_beams[b][1];
-    }
-    for (std::size_t b = 0; b < new_beams.size(); ++b)
-      all_pairs.row(static_cast<Index>(old_beams.size() + b)) << new_beams[b][0], new_beams[b][1];
+    const auto [old_pairs, all_pairs] = test::old_beams_first(l.pairs, first_new);
     DemParameters params = test::default_parameters();
     params.contact = true;
     const DemModel before(l.position.topRows(first_new), l.radius.head(first_new), old_pairs,

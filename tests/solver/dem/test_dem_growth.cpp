@@ -185,16 +185,7 @@ TEST(ContactDetection, ExtendedListIsAVerletListOfTheGrownSet) {
 TEST(DemDynamics, ModelGrownFromItsPredecessorRunsAsOneBuiltFromScratch) {
   auto l = test::cubic(6, 6, 5, 2e-3, 0.1, 0.5, 21);
   const Index n = l.radius.size(), first_new = 6 * 6 * 3;
-  std::vector<std::array<Index, 2>> old_beams, new_beams;
-  for (Index b = 0; b < l.pairs.rows(); ++b)
-    (l.pairs(b, 1) < first_new ? old_beams : new_beams).push_back({l.pairs(b, 0), l.pairs(b, 1)});
-  MatX2i all_pairs(l.pairs.rows(), 2), old_pairs(static_cast<Index>(old_beams.size()), 2);
-  for (std::size_t b = 0; b < old_beams.size(); ++b) {
-    all_pairs.row(static_cast<Index>(b)) << old_beams[b][0], old_beams[b][1];
-    old_pairs.row(static_cast<Index>(b)) << old_beams[b][0], old_beams[b][1];
-  }
-  for (std::size_t b = 0; b < new_beams.size(); ++b)
-    all_pairs.row(static_cast<Index>(old_beams.size() + b)) << new_beams[b][0], new_beams[b][1];
+  const auto [old_pairs, all_pairs] = test::old_beams_first(l.pairs, first_new);
   DemParameters params = test::default_parameters();
   params.contact = true;
   params.failure = FailureCriterion::axial_strain(2e-3);
