@@ -116,8 +116,8 @@ bool same_bits(const std::map<std::string, std::vector<double>>& a,
   if (a.size() != b.size()) return false;
   for (auto i = a.begin(), j = b.begin(); i != a.end(); ++i, ++j)
     if (i->first != j->first || i->second.size() != j->second.size() ||
-        (!i->second.empty() && std::memcmp(i->second.data(), j->second.data(),
-                                           i->second.size() * sizeof(double)) != 0))
+        (!i->second.empty() &&
+         std::memcmp(i->second.data(), j->second.data(), i->second.size() * sizeof(double)) != 0))
       return false;
   return true;
 }
