@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <set>
 
 namespace fdem {
@@ -107,6 +108,10 @@ void write_packing(const std::filesystem::path& file, const Packing& packing) {
     f.write("/particles/position", packing.position);
     f.write("/particles/radius", packing.radius);
     f.write("/particles/on_boundary", std::span<const std::uint8_t>(packing.on_boundary));
+    // The .xdmf view's vertex list lives here, so the XML stays small at any N.
+    std::vector<std::int64_t> ids(static_cast<std::size_t>(packing.num_particles()));
+    std::iota(ids.begin(), ids.end(), std::int64_t{0});
+    f.write("/particles/vertex_ids", std::span<const std::int64_t>(ids));
     f.write("/bonds/pairs", packing.pairs);
     f.write("/shell/vertices", packing.shell.vertices);
     f.write("/shell/triangles", packing.shell.triangles);

@@ -5,6 +5,8 @@
 //   /particles/position     (N,3)          centres in the shell's frame
 //   /particles/radius       (N)
 //   /particles/on_boundary  (N) uint8      1 where the sphere touches the shell
+//   /particles/vertex_ids   (N) int64      0, 1, …, N−1: the vertex list of the .xdmf view
+//                                          (write_packing_xdmf), not read back
 //   /bonds/pairs            (M,2) int64    i < j, each bonded pair once
 //   /shell/vertices         (V,3)
 //   /shell/triangles        (T,3) int64

@@ -328,7 +328,10 @@ void write_packing_xdmf(const fs::path& xdmf_path, const fs::path& h5_path,
 
   XdmfWriter w;
   if (n > 0) {
-    XdmfGrid particles{"particles", XdmfTopology::polyvertex, centres, std::nullopt, {}, {}};
+    XdmfGrid particles{
+        "particles", XdmfTopology::polyvertex,
+        centres,     std::nullopt,
+        {},          XdmfDataRef{h5_path, "/particles/vertex_ids", {n}, XdmfNumber::int64}};
     particles.attributes.push_back({"radius",
                                     XdmfCenter::node,
                                     {h5_path, "/particles/radius", {n}, XdmfNumber::float64},

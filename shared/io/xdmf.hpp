@@ -126,7 +126,8 @@ private:
 };
 
 // Writes an .xdmf beside a packing .h5 written by write_packing: grid
-// "particles" (Polyvertex, attributes radius and on_boundary), "bonds"
+// "particles" (Polyvertex listed by /particles/vertex_ids, attributes radius and
+// on_boundary), "bonds"
 // (Polyline on the particle centres; omitted without bonds) and "shell"
 // (Triangle surface; omitted when empty).
 void write_packing_xdmf(const std::filesystem::path& xdmf_path,

@@ -112,6 +112,10 @@ for g in doc.getElementsByTagName("Grid"):
     if conn.getAttribute("Format") == "XML":
         values = [int(v) for v in conn.firstChild.data.split()]
         assert values == list(range(n)) and cells == n and per == 1
+    elif conn.getAttribute("ItemType") == "HyperSlab":
+        (slab, ids) = kids(conn, "DataItem")
+        assert [int(v) for v in slab.firstChild.data.split()] == [0, 1, n], slab.firstChild.data
+        assert dims(conn) == [n] and cells == n and per == 1 and dims(ids)[0] >= n
     else:
         assert dims(conn) == [cells, per], (dims(conn), cells, per)
     for a in kids(g, "Attribute"):
@@ -270,8 +274,8 @@ TEST(Xdmf, PackingViewBesideItsH5) {
   EXPECT_NE(xml.find(">../packings/pack.h5:/particles/position<"), std::string::npos) << xml;
   EXPECT_NE(xml.find("Name=\"on_boundary\""), std::string::npos);
   EXPECT_NE(xml.find("TopologyType=\"Triangle\" NumberOfElements=\"4\""), std::string::npos);
-  // particles: position, radius, on_boundary; bonds: pairs, position; shell: 2.
-  EXPECT_EQ(check_references(xdmf), 3 + 2 + 2);
+  // particles: position, vertex ids, radius, on_boundary; bonds: pairs, position; shell: 2.
+  EXPECT_EQ(check_references(xdmf), 4 + 2 + 2);
   const int grids = check_structure_with_python(xdmf);
   if (grids < 0) GTEST_SKIP() << "/usr/bin/python3 not available: XML structure not checked";
   EXPECT_EQ(grids, 3);
@@ -284,7 +288,7 @@ TEST(Xdmf, PackingWithoutBondsHasNoBondGrid) {
   write_packing_xdmf(dir / "pack.xdmf", dir / "pack.h5", p);
   const std::string xml = read_bytes(dir / "pack.xdmf");
   EXPECT_EQ(xml.find("Name=\"bonds\""), std::string::npos);
-  EXPECT_EQ(check_references(dir / "pack.xdmf"), 3 + 2);
+  EXPECT_EQ(check_references(dir / "pack.xdmf"), 4 + 2);
 }
 
 TEST(Xdmf, ReferenceReadsShapeAndTypeFromTheFile) {
