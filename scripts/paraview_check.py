@@ -43,7 +43,7 @@ def reader(kind, path):
     return getattr(simple, kind)(FileName=[path])
 
 
-def named_blocks(obj, out=None, depth=0):
+def named_blocks(obj, out=None):
     """name -> dataset (None for an empty XDMFReader block), at any depth."""
     out = {} if out is None else out
     if obj is None or not obj.IsA("vtkMultiBlockDataSet"):
@@ -53,7 +53,7 @@ def named_blocks(obj, out=None, depth=0):
         name = meta.Get(vtkCompositeDataSet.NAME()) if meta and meta.Has(vtkCompositeDataSet.NAME()) else None
         block = obj.GetBlock(i)
         if block is not None and block.IsA("vtkMultiBlockDataSet"):
-            inner = named_blocks(block, {}, depth + 1)
+            inner = named_blocks(block, {})
             out.update(inner)
             # XDMFReader names the series (the top-level block) and numbers the step's grid
             # inside it ("fe[3]"): the series' name is the stable one.

@@ -98,18 +98,16 @@ import os
 {source}
 view, sources = build_pipeline({run_dir!r})
 from paraview import simple
-scene = simple.GetAnimationScene()
-scene.UpdateAnimationUsingDataTimeSteps()
-scene.AnimationTime = sources["fe"].TimestepValues[-1]
-sources["fe_shown"].RescaleTransferFunctionToDataRange(False, True)
-simple.Render(view)
+simple.GetAnimationScene().UpdateAnimationUsingDataTimeSteps()
+show_time(view, sources, sources["fe"].TimestepValues[-1])
 '''
 
 
 def write_state(path, run_dir):
     with open(path, "w") as f:
         f.write(STATE_TEMPLATE.format(run_dir=os.path.abspath(run_dir),
-                                      source=inspect.getsource(build_pipeline)))
+                                      source=inspect.getsource(build_pipeline) + "\n\n" +
+                                      inspect.getsource(show_time)))
 
 
 def frame_time(times, t):
