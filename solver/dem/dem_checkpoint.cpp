@@ -10,7 +10,6 @@ namespace fdem {
 namespace {
 
 using Rows9 = Eigen::Matrix<double, Eigen::Dynamic, 9, Eigen::RowMajor>;
-using Rows12 = Eigen::Matrix<double, Eigen::Dynamic, 12, Eigen::RowMajor>;
 using Rows4 = Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>;
 
 void put_vec3s(StateArchive& a, const std::string& name, const std::vector<Vec3>& v) {
@@ -66,7 +65,6 @@ void DemModel::save_state(StateArchive& a, const std::string& p) const {
   a.put_matrix(p + "contact_dissipative_force", contact_dissipative_force_);
   a.put_matrix(p + "contact_dissipative_torque", contact_dissipative_torque_);
   a.put_matrix(p + "beam_out", beam_out_);
-  a.put_matrix(p + "contact_out", contact_out_);
   a.put(p + "candidates/first", std::span<const std::int64_t>(candidates_.first));
   a.put(p + "candidates/second", std::span<const std::int64_t>(candidates_.second));
   a.put(p + "candidates/beam", std::span<const std::int64_t>(candidates_.beam));
@@ -133,7 +131,6 @@ void DemModel::restore_state(const StateArchive& a, const std::string& p) {
   contact_dissipative_force_ = a.matrix<MatX3d>(p + "contact_dissipative_force");
   contact_dissipative_torque_ = a.matrix<MatX3d>(p + "contact_dissipative_torque");
   beam_out_ = sized<Rows9>(a, p + "beam_out", num_beams());
-  contact_out_ = a.matrix<Rows12>(p + "contact_out");
   candidates_.first = indices(a, p + "candidates/first");
   candidates_.second = indices(a, p + "candidates/second");
   candidates_.beam = indices(a, p + "candidates/beam");

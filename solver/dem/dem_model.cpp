@@ -334,15 +334,18 @@ void DemModel::beam_pass() {
       const Mat3& r_j = rotation_[j];
       const BeamEnds& e = beams_.ends[b];
       const Vec3 d = (state_.position.row(j) - state_.position.row(i)).transpose();
-      const BeamResponse r = beam_response_world<double>(
-          beams_.stiffness[b], d, Vec3(r_i * e.axis_i), Vec3(r_i * e.perp_i), Vec3(r_j * e.axis_j),
-          Vec3(r_j * e.perp_j));
+      const BeamStiffness& k = beams_.stiffness[b];
+      const BeamResponse r =
+          beam_response_world<double>(k, d, Vec3(r_i * e.axis_i), Vec3(r_i * e.perp_i),
+                                      Vec3(r_j * e.axis_j), Vec3(r_j * e.perp_j));
       if constexpr (kind != FailureCriterion::Kind::none) {
-        const BeamSection& s = beams_.section[b];
+        // l_μ from the stiffness record the kernel has just read (the section holds the
+        // same value): the section is only loaded where the criterion needs it.
         BeamLoad load;
-        load.axial_strain = r.elongation / s.length;
+        load.axial_strain = r.elongation / k.length;
         load.axial_force = r.axial_force;
         if constexpr (kind == FailureCriterion::Kind::beam_stress) {
+          const BeamSection& s = beams_.section[b];
           load.moment_i = r.moment_i.norm();
           load.moment_j = r.moment_j.norm();
           load.torsion = std::abs(r.twist_moment);
@@ -353,7 +356,7 @@ void DemModel::beam_pass() {
         if (failure.breaks(load)) {
           beams_.broken[b] = 1;
           beams_.contact_distance[b] =
-              std::min(beams_.contact_distance[b], s.length + r.elongation);
+              std::min(beams_.contact_distance[b], k.length + r.elongation);
           // The energy the beam takes with it: what it held at t^{n+1}, plus the half step
           // of work Δt/2 (f·v) its force would have done in the second kick. This keeps
           // the balance exact to O(Δt²) however many beams break (the force drops within
@@ -410,7 +413,12 @@ void DemModel::contact_pass() {
     find_contact_candidates(state_.position, state_.radius, skin_, beams_.pairs,
                             beams_.incidence_offset, beams_.incidence, candidates_);
   const Index nk = candidates_.size();
+  // Only touching pairs write a row; the gather below reads the flag, not a row of zeros,
+  // which halves the memory this pass moves (most candidates are bonded neighbours).
+  // Skipping the zeros leaves every sum bitwise as it was: x + 0 = x, and a sum that
+  // starts at +0 never becomes −0.
   contact_out_.resize(nk, 12);
+  contact_touching_.resize(static_cast<std::size_t>(nk));
   const Index nblk = num_blocks(nk);
   block_a_.assign(nblk, 0.0);
   block_count_.assign(nblk, 0);
@@ -420,19 +428,16 @@ void DemModel::contact_pass() {
     Index touching = 0;
     const Index end = std::min(nk, (blk + 1) * kBlock);
     for (Index k = blk * kBlock; k < end; ++k) {
-      auto out = contact_out_.row(k);
       const Index b = candidates_.beam[k];
       const Index i = candidates_.first[k], j = candidates_.second[k];
-      if (b >= 0 && !beams_.broken[b]) {
-        out.setZero();
-        continue;
-      }
+      contact_touching_[static_cast<std::size_t>(k)] = 0;
+      if (b >= 0 && !beams_.broken[b]) continue;
       const double touch =
           b >= 0 ? beams_.contact_distance[b] : state_.radius[i] + state_.radius[j];
-      if ((state_.position.row(j) - state_.position.row(i)).squaredNorm() >= touch * touch) {
-        out.setZero();
+      if ((state_.position.row(j) - state_.position.row(i)).squaredNorm() >= touch * touch)
         continue;
-      }
+      contact_touching_[static_cast<std::size_t>(k)] = 1;
+      auto out = contact_out_.row(k);
       ContactPairInput in;
       in.x_i = state_.position.row(i).transpose();
       in.x_j = state_.position.row(j).transpose();
@@ -468,6 +473,7 @@ void DemModel::contact_pass() {
     Vec3 f = Vec3::Zero(), fd = Vec3::Zero(), t = Vec3::Zero();
     for (Index q = candidates_.offset[p]; q < candidates_.offset[p + 1]; ++q) {
       const Index e = candidates_.entry[q], k = e >> 1;
+      if (!contact_touching_[static_cast<std::size_t>(k)]) continue;
       const auto row = contact_out_.row(k);
       if (e & 1) {
         f -= row.segment<3>(0).transpose();

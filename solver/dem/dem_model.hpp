@@ -261,6 +261,7 @@ private:
   MatX3d contact_dissipative_force_, contact_dissipative_torque_;
   Eigen::Matrix<double, Eigen::Dynamic, 9, Eigen::RowMajor> beam_out_;     // F_i, T_i, T_j
   Eigen::Matrix<double, Eigen::Dynamic, 12, Eigen::RowMajor> contact_out_; // F_i, Fd_i, T_i, T_j
+  std::vector<std::uint8_t> contact_touching_; // row k of contact_out_ holds a force
   ContactCandidates candidates_;
   std::vector<double> block_a_, block_b_, block_c_; // per-block partial sums
   std::vector<Index> block_count_;

@@ -18,6 +18,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <omp.h>
 #include <optional>
 #include <random>
 #include <set>
@@ -584,6 +585,9 @@ CookConfig tile_cook(const PackingTemplate& t, const VolumeMesh& mesh, Index til
                      const std::vector<std::uint8_t>& in_region) {
   CookConfig c = t.cook;
   c.seed = t.tiles.num_tiles() == 1 ? t.cook.seed : tile_seed(t.cook.seed, tile);
+  // The run's thread count when the tile is packed, not when the template was set up
+  // (before the run chose it); the packing is the same for any count.
+  c.threads = omp_get_max_threads();
   c.quality_samples = 0; // the template's own measures are its bonds and ε
   // A tile relaxes in a few hundred sweeps; one that jams (the largest overlap stuck at a
   // few per cent of r) went on to the cooker's 20,000 before its jammed spheres were taken

@@ -465,6 +465,9 @@ RunSummary run_case(const RunOptions& options) {
   const OutputLock lock(options.output);
   RunInput in = read_input(options);
   for (const auto& line : echo_lines(in.c)) log::info(line);
+  // A thread count the user gave holds from here: building the simulation may pack (the
+  // template, an initial DE region), and the automatic count below needs the built model.
+  if (options.threads > 0) omp_set_num_threads(static_cast<int>(options.threads));
   Simulation sim(std::move(in.c), in.case_dir);
   const CaseFile& cf = sim.config();
   const Index n_fe_initial = sim.fe().num_elements();
