@@ -58,6 +58,11 @@ struct LoadBC {
   Vec3 force = Vec3::Zero();  // N, per particle
   Vec3 torque = Vec3::Zero(); // N m, per particle
   TimeFunction scale = TimeFunction::constant(1.0);
+  // Empty, or one force per particle (N) in place of `force`: a surface load shared by
+  // area, a body force m_p b.
+  std::vector<Vec3> forces = {};
+
+  const Vec3& force_on(std::size_t k) const { return forces.empty() ? force : forces[k]; }
 };
 
 } // namespace fdem

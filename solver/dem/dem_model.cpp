@@ -174,6 +174,11 @@ Index DemModel::add_load(LoadBC load) {
                   ")");
   if (!load.force.allFinite() || !load.torque.allFinite())
     throw_input("load '", load.name, "': force and torque must be finite");
+  if (!load.forces.empty() && load.forces.size() != load.particles.size())
+    throw_input("load '", load.name, "': ", load.forces.size(), " forces for ",
+                load.particles.size(), " particles");
+  for (const Vec3& f : load.forces)
+    if (!f.allFinite()) throw_input("load '", load.name, "': forces must be finite");
   loads_.push_back(std::move(load));
   // The load enters the force at the current time only from the next evaluation on.
   if (initialized_) compute_forces();
@@ -232,6 +237,13 @@ void DemModel::set_velocity_field(const std::vector<Index>& set,
     for (std::size_t k = 0; k < set.size(); ++k)
       state_.velocity.row(set[k]) = values[k].transpose();
   });
+}
+
+void DemModel::set_time(double t) {
+  if (steps_ > 0) throw_runtime("set_time: the DEM model has already taken ", steps_, " steps");
+  if (!std::isfinite(t)) throw_input("set_time: time ", t, " is not finite");
+  time_ = t;
+  initialized_ = false;
 }
 
 void DemModel::set_densities(const Eigen::VectorXd& density) {
@@ -513,8 +525,9 @@ void DemModel::compute_forces() {
   }
   for (const LoadBC& load : loads_) {
     const double s = load.scale.value(time_);
-    for (Index p : load.particles) {
-      state_.force.row(p) += s * load.force.transpose();
+    for (std::size_t k = 0; k < load.particles.size(); ++k) {
+      const Index p = load.particles[k];
+      state_.force.row(p) += s * load.force_on(k).transpose();
       state_.torque.row(p) += s * load.torque.transpose();
     }
   }
@@ -632,10 +645,12 @@ double DemModel::load_power_half(double t, double half_dt) const {
   double w = 0.0;
   for (const LoadBC& load : loads_) {
     const double s = load.scale.value(t);
-    for (Index p : load.particles)
+    for (std::size_t k = 0; k < load.particles.size(); ++k) {
+      const Index p = load.particles[k];
       w += half_dt * s *
-           (load.force.dot(state_.velocity.row(p).transpose()) +
+           (load.force_on(k).dot(state_.velocity.row(p).transpose()) +
             load.torque.dot(state_.angular_velocity.row(p).transpose()));
+    }
   }
   return w;
 }
@@ -865,10 +880,12 @@ void DemModel::end_step() {
   double load_offset = 0.0;
   for (const LoadBC& load : loads_) {
     const double s = load.scale.value(time_);
-    for (Index p : load.particles)
+    for (std::size_t k = 0; k < load.particles.size(); ++k) {
+      const Index p = load.particles[k];
       load_offset += 0.5 * h * h * s * s *
-                     (load.force.squaredNorm() / state_.mass[p] +
+                     (load.force_on(k).squaredNorm() / state_.mass[p] +
                       load.torque.squaredNorm() / state_.inertia[p]);
+    }
   }
   for (std::size_t k = 0; k < coupling_particles_.size(); ++k) {
     const Index p = coupling_particles_[k];

@@ -154,6 +154,10 @@ public:
   // Per-particle density (DEs packed at different times each get the density that gives
   // them the mass of what they replace); before the first step only.
   void set_densities(const Eigen::VectorXd& density);
+  // The time the model starts at (before its first step; default 0): the time its
+  // conditions' and loads' functions are read at. A model built at an event starts at the
+  // event's time.
+  void set_time(double t);
   // Every particle's velocity and angular velocity at once, (N,3) each (a state transferred
   // from another discretisation); like the other setters, once running the kinetic energy
   // change counts as boundary work.

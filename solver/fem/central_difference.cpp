@@ -78,6 +78,19 @@ void compute_external_force(const FemModel& model, FemState& state) {
     for (const Index i : load.nodes)
       if (state.node_active[static_cast<std::size_t>(i)]) state.f_ext.row(i) += f.transpose();
   }
+  for (const SurfaceLoad& load : model.surface_loads) {
+    const double s = load.scale.value(state.time);
+    for (const LoadedFace& face : load.faces) {
+      if (!state.element_active[static_cast<std::size_t>(face.element)]) continue;
+      for (int a = 0; a < face.num_nodes; ++a)
+        state.f_ext.row(face.nodes[static_cast<std::size_t>(a)]) +=
+            s * face.force[static_cast<std::size_t>(a)].transpose();
+    }
+  }
+  if (model.body_acceleration.squaredNorm() > 0.0)
+    for (Index i = 0; i < model.num_nodes(); ++i)
+      if (state.node_active[static_cast<std::size_t>(i)])
+        state.f_ext.row(i) += state.mass[i] * model.body_acceleration.transpose();
 }
 
 void compute_acceleration(const FemModel& model, FemState& state) {

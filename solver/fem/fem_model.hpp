@@ -9,6 +9,7 @@
 #include "solver/fem/boundary_conditions.hpp"
 #include "solver/fem/element_kernels.hpp"
 #include "solver/fem/material.hpp"
+#include "solver/fem/surface_load.hpp"
 
 #include <Eigen/Core>
 
@@ -55,6 +56,8 @@ struct FemModel {
   std::vector<ConstrainedDof> constrained;   // sorted by (node, component), each dof once
   std::vector<std::uint8_t> dof_constrained; // (3n) 1 where constrained
   std::vector<ResolvedLoad> loads;
+  std::vector<SurfaceLoad> surface_loads; // on the faces of active elements
+  Vec3 body_acceleration = Vec3::Zero();  // body force per unit mass (m/s²)
   std::vector<InitialVelocity> initial_velocities;
 
   Index num_nodes() const { return mesh.num_nodes(); }

@@ -196,6 +196,7 @@ void CoupledModel::install_de(const DeSet& a) {
   de_ = std::make_unique<DemModel>(a.reference, a.radius, a.pairs, de_params_, a.on_boundary,
                                    previous.get());
   de_->set_densities(a.density);
+  de_->set_time(time_);
   for (const BeamRest& r : a.rest) de_->rebond_beam(r.beam, r.x_i, r.q_i, r.x_j, r.q_j);
   beam_rest_ = a.rest;
   for (Index b = 0; b < static_cast<Index>(a.broken.size()); ++b)
@@ -209,6 +210,99 @@ void CoupledModel::install_de(const DeSet& a) {
   de_bc_index_.clear();
   for (std::optional<KinematicBC>& bc : de_conditions_(a.reference, a.radius))
     de_bc_index_.push_back(bc ? de_->add_boundary_condition(std::move(*bc)) : -1);
+  install_de_loads(a);
+}
+
+namespace {
+
+// Whether the DE centred at x with radius r stands for `face`: at most 1.5 r behind its
+// plane (DEs at a free surface sit about one radius inside it) or a tolerance in front, and
+// within r of its outline in the plane.
+bool de_at_face(const LoadedFace& face, const MatX3d& nodes, const Vec3& x, double r, double tol) {
+  const double depth = (face.centroid - x).dot(face.normal);
+  if (depth < -tol || depth > 1.5 * r + tol) return false;
+  for (int a = 0; a < face.num_nodes; ++a) {
+    const Vec3 p = nodes.row(face.nodes[static_cast<std::size_t>(a)]).transpose();
+    const Vec3 q =
+        nodes.row(face.nodes[static_cast<std::size_t>((a + 1) % face.num_nodes)]).transpose();
+    const Vec3 edge = q - p;
+    // Positive inside (outward-ordered nodes): the distance from the edge's line, inward.
+    const double inside = edge.cross(x - p).dot(face.normal) / edge.norm();
+    if (inside < -r - tol) return false;
+  }
+  return true;
+}
+
+} // namespace
+
+void CoupledModel::install_de_loads(const DeSet& a) {
+  de_load_index_.assign(fe_.surface_loads.size(), -1);
+  const Index n = a.reference.rows();
+  if (fe_.body_acceleration.squaredNorm() > 0.0) {
+    LoadBC body;
+    body.name = "body_force";
+    for (Index p = 0; p < n; ++p) {
+      body.particles.push_back(p);
+      body.forces.push_back(de_->particles().mass[p] * fe_.body_acceleration);
+    }
+    de_->add_load(std::move(body));
+  }
+  const double tol =
+      1e-9 * (fe_.mesh.nodes.colwise().maxCoeff() - fe_.mesh.nodes.colwise().minCoeff()).norm();
+  for (std::size_t k = 0; k < fe_.surface_loads.size(); ++k) {
+    const SurfaceLoad& load = fe_.surface_loads[k];
+    // Each substituted face's resultant, shared among the DEs at it by r² (the area a DE
+    // stands for), so the load's resultant is the same before and after the event.
+    std::vector<Vec3> force(static_cast<std::size_t>(n), Vec3::Zero());
+    std::vector<std::uint8_t> loaded(static_cast<std::size_t>(n), 0);
+    Index orphans = 0;
+    Vec3 lost = Vec3::Zero();
+    for (const LoadedFace& face : load.faces) {
+      if (fs_.element_active[static_cast<std::size_t>(face.element)]) continue;
+      std::vector<Index> at;
+      double weight = 0.0;
+      const double reach = std::sqrt(face.area) + 2.0 * a.radius.maxCoeff();
+      for (Index p = 0; p < n; ++p) {
+        const Vec3 x = a.reference.row(p).transpose();
+        if ((x - face.centroid).norm() > reach) continue;
+        if (!de_at_face(face, fe_.mesh.nodes, x, a.radius[p], tol)) continue;
+        at.push_back(p);
+        weight += a.radius[p] * a.radius[p];
+      }
+      if (at.empty()) {
+        ++orphans;
+        lost += face.resultant;
+        continue;
+      }
+      for (const Index p : at) {
+        force[static_cast<std::size_t>(p)] += (a.radius[p] * a.radius[p] / weight) * face.resultant;
+        loaded[static_cast<std::size_t>(p)] = 1;
+      }
+    }
+    if (orphans > 0)
+      log::warn("load '", load.name, "': ", orphans,
+                " substituted faces have no DE at them; their share of the load (", lost.norm(),
+                " N at scale 1) is no longer applied");
+    LoadBC de_load;
+    de_load.name = load.name;
+    de_load.scale = load.scale;
+    for (Index p = 0; p < n; ++p)
+      if (loaded[static_cast<std::size_t>(p)]) {
+        de_load.particles.push_back(p);
+        de_load.forces.push_back(force[static_cast<std::size_t>(p)]);
+      }
+    if (!de_load.particles.empty()) de_load_index_[k] = de_->add_load(std::move(de_load));
+  }
+}
+
+Vec3 CoupledModel::load_resultant(std::size_t k) const {
+  const SurfaceLoad& load = fe_.surface_loads[k];
+  const double s = load.scale.value(time_);
+  Vec3 r = load.resultant_if(
+      [&](const LoadedFace& f) { return fs_.element_active[static_cast<std::size_t>(f.element)]; });
+  if (de_ && k < de_load_index_.size() && de_load_index_[k] >= 0)
+    for (const Vec3& f : de_->loads()[static_cast<std::size_t>(de_load_index_[k])].forces) r += f;
+  return s * r;
 }
 
 void CoupledModel::install_coupling(const DeSet& a, bool strict_interface) {

@@ -73,6 +73,9 @@ public:
   const std::vector<BeamRest>& beam_rest() const { return beam_rest_; }
   // Per case boundary condition: its index in the DE model, or −1.
   Index de_condition(std::size_t k) const { return de_bc_index_[k]; }
+  // The force surface load k (fe().surface_loads) applies now: its FE faces whose elements
+  // are active and the DEs that took over the others.
+  Vec3 load_resultant(std::size_t k) const;
   double time() const { return time_; }
 
   double dt_fe() const; // ∞ without an FE part
@@ -128,6 +131,7 @@ public:
 
 private:
   void install_de(const DeSet& des);
+  void install_de_loads(const DeSet& des);
   void install_coupling(const DeSet& des, bool strict_interface);
 
   FemModel fe_;
@@ -136,6 +140,7 @@ private:
   Index fe_active_ = 0;
   DemParameters de_params_;
   DeConditionFactory de_conditions_;
+  std::vector<Index> de_load_index_; // per surface load: its load in the DE model, or −1
   CouplingSettings coupling_settings_;
   std::unique_ptr<DemModel> de_;
   std::vector<Index> de_bc_index_;

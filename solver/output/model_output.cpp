@@ -117,6 +117,8 @@ HistoryRow history_row_of(const CoupledModel& m, std::span<const std::string> co
     if (de && m.de_condition(k) >= 0) r += de->reaction(m.de_condition(k));
     row.reaction.emplace_back(condition_names[k], r);
   }
+  for (std::size_t k = 0; k < m.fe().surface_loads.size(); ++k)
+    row.reaction.emplace_back(m.fe().surface_loads[k].name, m.load_resultant(k));
   row.series.emplace_back("work_coupling", std::vector<double>{b.coupling});
   row.series.emplace_back("energy_residual", std::vector<double>{b.residual});
   row.series.emplace_back(

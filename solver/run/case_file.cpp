@@ -166,6 +166,49 @@ void RemeshSection::declare(Section<RemeshSection>& s) {
             "stop substituting after this many events");
 }
 
+namespace {
+
+// The selection keys of a condition or a load.
+template <class S>
+void declare_selection(Section<S>& s, const std::string& what) {
+  s.choice("select", &S::select,
+           {{"plane", NodeSelection::plane},
+            {"box", NodeSelection::box},
+            {"group", NodeSelection::group},
+            {"all", NodeSelection::all}},
+           what);
+  s.vec3("point", &S::point, Range::any(), "plane: a point on it [m]");
+  s.vec3("normal", &S::normal, Range::any(), "plane: its normal");
+  s.vec3("box_lo", &S::box_lo, Range::any(), "box: lower corner [m]");
+  s.vec3("box_hi", &S::box_hi, Range::any(), "box: upper corner [m]");
+  s.string("group", &S::group, "group: physical group name of the mesh");
+}
+
+// The time function keys of a condition or a load.
+template <class S>
+void declare_function(Section<S>& s, const std::string& what, const std::string& constant) {
+  s.choice("function", &S::function,
+           {{"constant", FunctionKind::constant},
+            {"ramp", FunctionKind::ramp},
+            {"sinusoid", FunctionKind::sinusoid},
+            {"table", FunctionKind::table}},
+           what);
+  s.real("value", &S::value, Range::any(), constant);
+  s.real("amplitude", &S::amplitude, Range::any(),
+         "sinusoid: offset + amplitude sin(2 pi t / period + phase)");
+  s.real("period", &S::period, Range::positive(), "sinusoid: period [s]");
+  s.real("phase", &S::phase, Range::any(), "sinusoid: phase [rad]");
+  s.real("offset", &S::offset, Range::any(), "sinusoid: offset");
+  s.real("t0", &S::t0, Range::any(), "ramp: start time [s]");
+  s.real("t1", &S::t1, Range::any(), "ramp: end time [s]");
+  s.real("v0", &S::v0, Range::any(), "ramp: value up to t0");
+  s.real("v1", &S::v1, Range::any(), "ramp: value from t1");
+  s.reals("times", &S::times, Range::any(), "table: times [s], increasing");
+  s.reals("values", &S::values, Range::any(), "table: values");
+}
+
+} // namespace
+
 void BoundarySection::declare(Section<BoundarySection>& s) {
   s.string("name", &BoundarySection::name, required, "unique name; keys /history/reaction/<name>");
   s.choice("kind", &BoundarySection::kind,
@@ -175,17 +218,8 @@ void BoundarySection::declare(Section<BoundarySection>& s) {
             {"velocity", ConditionKind::velocity}},
            "fixed: zero motion (DEs also lose rotation); symmetry: zero normal motion; "
            "displacement / velocity: the function on the components");
-  s.choice("select", &BoundarySection::select,
-           {{"plane", NodeSelection::plane},
-            {"box", NodeSelection::box},
-            {"group", NodeSelection::group},
-            {"all", NodeSelection::all}},
-           "which FE nodes and DEs: near a plane, in a box, a mesh node group (FE only), all");
-  s.vec3("point", &BoundarySection::point, Range::any(), "plane: a point on it [m]");
-  s.vec3("normal", &BoundarySection::normal, Range::any(), "plane: its normal");
-  s.vec3("box_lo", &BoundarySection::box_lo, Range::any(), "box: lower corner [m]");
-  s.vec3("box_hi", &BoundarySection::box_hi, Range::any(), "box: upper corner [m]");
-  s.string("group", &BoundarySection::group, "group: physical group name of the mesh");
+  declare_selection(
+      s, "which FE nodes and DEs: near a plane, in a box, a mesh node group (FE only), all");
   s.real("tolerance", &BoundarySection::tolerance, Range::non_negative(),
          "plane/box distance tolerance [m] (0: 1e-9 x mesh diagonal); a DE is selected when "
          "its surface is within it, so boundary DEs one radius inside count");
@@ -193,24 +227,32 @@ void BoundarySection::declare(Section<BoundarySection>& s) {
             "displacement/velocity/fixed: the Cartesian components (x, y, z)");
   s.integer("axis", &BoundarySection::axis, Range::closed(0, 2),
             "symmetry: the plane's normal axis (0 x, 1 y, 2 z)");
-  s.choice("function", &BoundarySection::function,
-           {{"constant", FunctionKind::constant},
-            {"ramp", FunctionKind::ramp},
-            {"sinusoid", FunctionKind::sinusoid},
-            {"table", FunctionKind::table}},
-           "time function of the imposed value");
-  s.real("value", &BoundarySection::value, Range::any(), "constant: the value");
-  s.real("amplitude", &BoundarySection::amplitude, Range::any(),
-         "sinusoid: offset + amplitude sin(2 pi t / period + phase)");
-  s.real("period", &BoundarySection::period, Range::positive(), "sinusoid: period [s]");
-  s.real("phase", &BoundarySection::phase, Range::any(), "sinusoid: phase [rad]");
-  s.real("offset", &BoundarySection::offset, Range::any(), "sinusoid: offset");
-  s.real("t0", &BoundarySection::t0, Range::any(), "ramp: start time [s]");
-  s.real("t1", &BoundarySection::t1, Range::any(), "ramp: end time [s]");
-  s.real("v0", &BoundarySection::v0, Range::any(), "ramp: value up to t0");
-  s.real("v1", &BoundarySection::v1, Range::any(), "ramp: value from t1");
-  s.reals("times", &BoundarySection::times, Range::any(), "table: times [s], increasing");
-  s.reals("values", &BoundarySection::values, Range::any(), "table: values");
+  declare_function(s, "time function of the imposed value", "constant: the value");
+}
+
+void LoadSection::declare(Section<LoadSection>& s) {
+  s.string("name", &LoadSection::name, required,
+           "unique name; keys /history/reaction/<name>, the force the load applies at that "
+           "time (FE faces and DEs together)");
+  s.choice("kind", &LoadSection::kind,
+           {{"traction", LoadKind::traction}, {"pressure", LoadKind::pressure}},
+           "traction: the vector `traction` times the function [Pa]; pressure: the function is "
+           "p [Pa], acting against each face's outward normal in the reference configuration "
+           "(a fixed direction, not a follower load; positive pushes into the body)");
+  declare_selection(s, "which faces: the free faces of the mesh all of whose nodes lie near a "
+                       "plane, in a box, in a mesh node group, or all free faces");
+  s.real("tolerance", &LoadSection::tolerance, Range::non_negative(),
+         "plane/box distance tolerance [m] (0: 1e-9 x mesh diagonal)");
+  s.vec3("traction", &LoadSection::traction, Range::any(),
+         "traction: the traction vector [Pa] at a function value of 1");
+  declare_function(s, "time function of the load",
+                   "constant: the value (traction: a factor on `traction`; pressure: p [Pa])");
+}
+
+void BodyForceSection::declare(Section<BodyForceSection>& s) {
+  s.vec3("acceleration", &BodyForceSection::acceleration, Range::any(),
+         "a constant body force per unit mass [m/s^2] on every FE node and DE (gravity: "
+         "[0, 0, -9.81]); its work counts in the energy balance");
 }
 
 void ProbeSection::declare(Section<ProbeSection>& s) {
@@ -239,6 +281,10 @@ void CaseFile::declare(Section<CaseFile>& s) {
   s.section("remesh", &CaseFile::remesh, "adaptive FE to DE substitution");
   s.list("boundary_conditions", &CaseFile::boundary_conditions,
          "kinematic conditions on FE nodes and DEs");
+  s.list("loads", &CaseFile::loads,
+         "tractions and pressures on free faces, passed to the DEs at those faces when their "
+         "elements are substituted");
+  s.section("body_force", &CaseFile::body_force, "a body force on FE and DE alike");
   s.list("probes", &CaseFile::probes, "interface displacement probes");
   s.section("output", &CaseFile::output, "what results.h5 holds");
 }

@@ -34,6 +34,7 @@ enum class BondRule { calibrated, coordination };
 enum class ConditionKind { fixed, symmetry, displacement, velocity };
 enum class NodeSelection { plane, box, group, all };
 enum class FunctionKind { constant, ramp, sinusoid, table };
+enum class LoadKind { traction, pressure };
 
 struct NotchedPlateSection {
   double length = 3.0, width = 1.0, thickness = 0.1, notch_depth = 0.1, notch_width = 0.02;
@@ -129,6 +130,32 @@ struct BoundarySection {
   static void declare(Section<BoundarySection>& s);
 };
 
+// A traction or a pressure on the mesh's free faces (solver/fem/surface_load.hpp): the
+// faces all of whose nodes the selection takes. When their elements turn into DEs, the
+// load passes to the DEs at those faces (solver/model/coupled_model.hpp). The selection
+// and function keys are those of BoundarySection.
+struct LoadSection {
+  std::string name;
+  LoadKind kind = LoadKind::traction;
+  NodeSelection select = NodeSelection::plane;
+  std::array<double, 3> point{0, 0, 0}, normal{0, 0, 1};
+  std::array<double, 3> box_lo{0, 0, 0}, box_hi{0, 0, 0};
+  std::string group;
+  double tolerance = 0;
+  std::array<double, 3> traction{0, 0, 0}; // Pa, at a function value of 1
+  FunctionKind function = FunctionKind::constant;
+  double value = 1;                                        // constant
+  double amplitude = 0, period = 1, phase = 0, offset = 0; // sinusoid
+  double t0 = 0, t1 = 1, v0 = 0, v1 = 0;                   // ramp
+  std::vector<double> times, values;                       // table
+  static void declare(Section<LoadSection>& s);
+};
+
+struct BodyForceSection {
+  std::array<double, 3> acceleration{0, 0, 0}; // m/s², on every FE node and DE
+  static void declare(Section<BodyForceSection>& s);
+};
+
 struct ProbeSection {
   std::string name;
   std::array<double, 3> point{0, 0, 0};
@@ -150,6 +177,8 @@ struct CaseFile {
   DeSection de;
   RemeshSection remesh;
   std::vector<BoundarySection> boundary_conditions;
+  std::vector<LoadSection> loads;
+  BodyForceSection body_force;
   std::vector<ProbeSection> probes;
   OutputSection output;
   static void declare(Section<CaseFile>& s);

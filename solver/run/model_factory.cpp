@@ -101,31 +101,31 @@ std::array<bool, 3> components_of(const BoundarySection& b) {
   return c;
 }
 
-TimeFunction function_of(const BoundarySection& b) {
+// The time function and the selector of a condition or a load (`what` names it in errors).
+template <class S>
+TimeFunction function_of(const S& b, const std::string& what) {
   if (b.function == FunctionKind::ramp) {
-    if (!(b.t1 > b.t0))
-      throw_input("boundary condition '", b.name, "': ramp t1 = ", b.t1,
-                  " must exceed t0 = ", b.t0);
+    if (!(b.t1 > b.t0)) throw_input(what, ": ramp t1 = ", b.t1, " must exceed t0 = ", b.t0);
     return TimeFunction::ramp(b.t0, b.t1, b.v0, b.v1);
   }
   if (b.function == FunctionKind::sinusoid)
     return TimeFunction::sinusoid(b.amplitude, b.period, b.phase, b.offset);
   if (b.function == FunctionKind::table) {
     if (b.times.empty() || b.times.size() != b.values.size())
-      throw_input("boundary condition '", b.name, "': table needs as many values as times (",
-                  b.times.size(), " times, ", b.values.size(), " values, at least one)");
+      throw_input(what, ": table needs as many values as times (", b.times.size(), " times, ",
+                  b.values.size(), " values, at least one)");
     for (std::size_t k = 1; k < b.times.size(); ++k)
       if (!(b.times[k] > b.times[k - 1]))
-        throw_input("boundary condition '", b.name, "': table times must increase (entry ", k, ")");
+        throw_input(what, ": table times must increase (entry ", k, ")");
     return TimeFunction::table(b.times, b.values);
   }
   return TimeFunction::constant(b.value);
 }
 
-NodeSelector node_selector_of(const BoundarySection& b) {
+template <class S>
+NodeSelector node_selector_of(const S& b, const std::string& what) {
   if (b.select == NodeSelection::plane) {
-    if (vec(b.normal).norm() == 0.0)
-      throw_input("boundary condition '", b.name, "': plane normal is zero");
+    if (vec(b.normal).norm() == 0.0) throw_input(what, ": plane normal is zero");
     return NodeSelector::on_plane(vec(b.point), vec(b.normal), b.tolerance);
   }
   if (b.select == NodeSelection::box)
@@ -134,13 +134,19 @@ NodeSelector node_selector_of(const BoundarySection& b) {
   return NodeSelector::all_nodes();
 }
 
+std::string condition_name(const BoundarySection& b) {
+  return "boundary condition '" + b.name + "'";
+}
+
 BoundaryCondition fe_condition_of(const BoundarySection& b) {
-  const NodeSelector sel = node_selector_of(b);
+  const NodeSelector sel = node_selector_of(b, condition_name(b));
   if (b.kind == ConditionKind::symmetry) return BoundaryCondition::symmetry(b.name, sel, b.axis);
   if (b.kind == ConditionKind::displacement)
-    return BoundaryCondition::displacement(b.name, sel, components_of(b), function_of(b));
+    return BoundaryCondition::displacement(b.name, sel, components_of(b),
+                                           function_of(b, condition_name(b)));
   if (b.kind == ConditionKind::velocity)
-    return BoundaryCondition::velocity(b.name, sel, components_of(b), function_of(b));
+    return BoundaryCondition::velocity(b.name, sel, components_of(b),
+                                       function_of(b, condition_name(b)));
   return BoundaryCondition::fixed(b.name, sel, components_of(b));
 }
 
@@ -181,7 +187,7 @@ KinematicBC de_condition_of(const BoundarySection& b, std::vector<Index> particl
     if (c[0] && c[1] && c[2]) bc.hold_rotation();
     return bc;
   }
-  const TimeFunction f = function_of(b);
+  const TimeFunction f = function_of(b, condition_name(b));
   for (int k = 0; k < 3; ++k)
     if (c[k]) {
       if (b.kind == ConditionKind::displacement)
@@ -197,10 +203,12 @@ KinematicBC de_condition_of(const BoundarySection& b, std::vector<Index> particl
 FemModel make_fe_model(const CaseFile& c, const fs::path& case_dir) {
   std::vector<std::string> names;
   for (const auto& b : c.boundary_conditions) names.push_back(b.name);
+  for (const auto& l : c.loads) names.push_back(l.name);
   for (const auto& p : c.probes) names.push_back("probe " + p.name);
   std::sort(names.begin(), names.end());
   const auto dup = std::adjacent_find(names.begin(), names.end());
-  if (dup != names.end()) throw_input("boundary_conditions/probes: name '", *dup, "' used twice");
+  if (dup != names.end())
+    throw_input("boundary_conditions/loads/probes: name '", *dup, "' used twice");
   // The run's memory is checked before anything that scales with it is built (the mesh
   // of a box is refused from its cell counts alone, docs/memory.md).
   if (const std::optional<RunMemoryCounts> box = box_memory_counts(c.mesh))
@@ -215,8 +223,28 @@ FemModel make_fe_model(const CaseFile& c, const fs::path& case_dir) {
   std::vector<InitialVelocity> initial;
   if (vec(c.initial_velocity).norm() > 0.0)
     initial.push_back(InitialVelocity{NodeSelector::all_nodes(), vec(c.initial_velocity)});
-  return make_fem_model(std::move(mesh), ElasticMaterial{m.young, m.poisson, m.density},
-                        std::move(fe_bcs), std::move(initial));
+  FemModel fe = make_fem_model(std::move(mesh), ElasticMaterial{m.young, m.poisson, m.density},
+                               std::move(fe_bcs), std::move(initial));
+  if (!c.loads.empty()) {
+    const FaceAdjacency adjacency = build_face_adjacency(fe.mesh);
+    for (const LoadSection& l : c.loads) {
+      const std::string what = "load '" + l.name + "'";
+      SurfaceLoad load;
+      load.name = l.name;
+      load.kind =
+          l.kind == LoadKind::pressure ? SurfaceLoad::Kind::pressure : SurfaceLoad::Kind::traction;
+      load.traction = vec(l.traction);
+      if (load.kind == SurfaceLoad::Kind::pressure && load.traction.norm() > 0.0)
+        throw_input(what, ": kind pressure takes no `traction` (the function gives p in Pa; "
+                          "use kind traction for a vector)");
+      load.scale = function_of(l, what);
+      resolve_surface_load(fe.mesh, adjacency, node_selector_of(l, what), load);
+      fe.surface_loads.push_back(std::move(load));
+    }
+  }
+  fe.body_acceleration = vec(c.body_force.acceleration);
+  if (!fe.body_acceleration.allFinite()) throw_input("body_force.acceleration must be finite");
+  return fe;
 }
 
 std::optional<DeCalibration> look_up_calibration(const CaseFile& c, const fs::path& case_dir) {

@@ -1,4 +1,5 @@
 fdem_add_test(test_solver_run SOURCES test_coupled_bar_case.cpp test_remesh_events.cpp test_checkpoint.cpp
+              test_loads_case.cpp
               DEPS fdem_solver_run fdem_io)
 target_compile_definitions(test_solver_run PRIVATE FDEM_SOLVER_BIN="$<TARGET_FILE:solver>")
 add_dependencies(test_solver_run solver)

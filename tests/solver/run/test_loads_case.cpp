@@ -1,0 +1,160 @@
+// Loads of a case through the solver (solver/fem/surface_load.hpp and the coupled model's
+// hand-over to DEs): a traction's resultant is the same before and after the elements it
+// acts on turn into DEs, with the energy balance closed around the event; a block under a
+// body force, half FE half DE, falls as one, u = ½ b t²; loads that select nothing or
+// mix kinds are refused naming the load.
+#include "shared/util/error.hpp"
+#include "solver/run/run_case.hpp"
+#include "solver/run/simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+using namespace fdem;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A 0.04 x 0.04 x 0.08 m steel block, 4 x 4 x 8 H8, r = 2.5 mm DEs (the calibration
+// shipped in data/), events scripted.
+CaseFile block() {
+  CaseFile c;
+  c.mesh.source = MeshSource::box;
+  c.mesh.lo = {0, 0, 0};
+  c.mesh.hi = {0.04, 0.04, 0.08};
+  c.mesh.cells = {4, 4, 8};
+  c.material = {200e9, 0.3, 8000};
+  c.time.end_time = 1e-4;
+  c.de.radius_mean = 2.5e-3;
+  c.de.calibration_cache = "calibrations.h5";
+  c.remesh.enabled = true;
+  c.remesh.threshold = 1.0; // never met: events are scripted
+  return c;
+}
+
+LoadSection pull_on_top(double t1) {
+  LoadSection l;
+  l.name = "pull";
+  l.kind = LoadKind::traction;
+  l.select = NodeSelection::plane;
+  l.point = {0, 0, 0.08};
+  l.normal = {0, 0, 1};
+  l.traction = {2e6, 0, 1e7};
+  l.function = FunctionKind::ramp;
+  l.t0 = 0;
+  l.t1 = t1;
+  l.v0 = 0;
+  l.v1 = 1;
+  return l;
+}
+
+std::vector<Index> elements_above(const Simulation& s, double z) {
+  std::vector<Index> out;
+  for (Index e = 0; e < s.fe().num_elements(); ++e)
+    if (element_centroid(s.fe().mesh, e).z() > z &&
+        s.fe_state().element_active[static_cast<std::size_t>(e)])
+      out.push_back(e);
+  return out;
+}
+
+TEST(TractionLoad, ResultantIsKeptThroughASubstitutionAndTheBalanceCloses) {
+  CaseFile c = block();
+  BoundarySection clamp;
+  clamp.name = "clamp";
+  clamp.point = {0, 0, 0};
+  clamp.normal = {0, 0, 1};
+  c.boundary_conditions.push_back(clamp);
+  c.loads.push_back(pull_on_top(5e-4));
+  Simulation sim(c, fs::path(FDEM_DATA_DIR));
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 200; ++k) sim.step(dt);
+  const Vec3 before = sim.model().load_resultant(0);
+  const double area = 0.04 * 0.04, s = sim.time() / 5e-4; // mid-ramp
+  EXPECT_LT((before - s * area * Vec3(2e6, 0, 1e7)).norm(), 1e-12 * before.norm());
+  // The two top layers become DEs, the loaded faces with them.
+  const EventRecord ev = sim.substitute_now(elements_above(sim, 0.06), dt);
+  ASSERT_EQ(ev.elements_removed, 32);
+  ASSERT_TRUE(sim.de());
+  ASSERT_EQ(sim.de()->loads().size(), 1u);
+  EXPECT_GT(sim.de()->loads()[0].particles.size(), 10u);
+  const Vec3 after = sim.model().load_resultant(0);
+  EXPECT_LT((after - before).norm(), 1e-12 * before.norm());
+  // No FE face carries it any more: the DEs do, all of it.
+  Vec3 de_sum = Vec3::Zero();
+  for (const Vec3& f : sim.de()->loads()[0].forces) de_sum += f;
+  EXPECT_LT((s * de_sum - before).norm(), 1e-12 * before.norm());
+  const double dt2 = sim.stable_step();
+  sim.start(dt2);
+  for (int k = 0; k < 300; ++k) sim.step(dt2);
+  const Vec3 later = sim.model().load_resultant(0);
+  EXPECT_LT((later - std::min(1.0, sim.time() / 5e-4) * area * Vec3(2e6, 0, 1e7)).norm(),
+            1e-12 * later.norm());
+  // The load's work is in the books, on the FE faces and on the DEs after them (measured
+  // 1.1e-3 of the work; without the DEs' share of it the residual is of the order of it).
+  const EnergyBudget b = sim.budget();
+  EXPECT_GT(b.external, 0.0);
+  EXPECT_LT(std::abs(b.residual), 5e-3 * b.external);
+}
+
+TEST(BodyForce, AHalfFeHalfDeBlockFallsAsOne) {
+  CaseFile c = block();
+  c.remesh.enabled = false;
+  c.de.initial_region = InitialRegion::box;
+  c.de.region_lo = {-1, -1, -1};
+  c.de.region_hi = {1, 1, 0.04};
+  c.body_force.acceleration = {0, 3.0, -9.81};
+  Simulation sim(c, fs::path(FDEM_DATA_DIR));
+  ASSERT_TRUE(sim.de());
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  const int n = 400;
+  for (int k = 0; k < n; ++k) sim.step(dt);
+  const Vec3 g(0, 3.0, -9.81);
+  const double t = sim.time();
+  const Vec3 u = 0.5 * g * t * t;
+  double worst = 0.0;
+  for (Index i = 0; i < sim.fe().num_nodes(); ++i)
+    if (sim.fe_state().node_active[static_cast<std::size_t>(i)])
+      worst = std::max(worst, (sim.fe_state().u.row(i).transpose() - u).norm());
+  const ParticleState& ps = sim.de()->particles();
+  for (Index p = 0; p < sim.de()->num_particles(); ++p)
+    worst = std::max(worst, (ps.position.row(p) - ps.reference.row(p) - u.transpose()).norm());
+  EXPECT_LT(worst, 1e-6 * u.norm());
+  const EnergyBudget b = sim.budget();
+  EXPECT_GT(b.external, 0.0);
+  EXPECT_LT(std::abs(b.residual), 1e-6 * b.external);
+}
+
+void expect_refused(const CaseFile& c, const std::string& words) {
+  try {
+    Simulation sim(c, fs::path(FDEM_DATA_DIR));
+    FAIL() << "accepted; expected an error with '" << words << "'";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+  }
+}
+
+TEST(LoadInput, BadLoadsAreRefusedNamingTheLoad) {
+  CaseFile c = block();
+  LoadSection l = pull_on_top(1e-5);
+  l.select = NodeSelection::group;
+  l.group = "no_such_group";
+  c.loads = {l};
+  expect_refused(c, "load 'pull'");
+  l = pull_on_top(1e-5);
+  l.point = {0, 0, 0.04}; // an inner plane: nodes, no free face
+  c.loads = {l};
+  expect_refused(c, "load 'pull': selects 25 nodes");
+  l = pull_on_top(1e-5);
+  l.kind = LoadKind::pressure;
+  c.loads = {l};
+  expect_refused(c, "load 'pull': kind pressure takes no `traction`");
+  l = pull_on_top(1e-5);
+  c.loads = {l, l};
+  expect_refused(c, "name 'pull' used twice");
+}
+
+} // namespace
