@@ -128,6 +128,40 @@ TEST(BodyForce, AHalfFeHalfDeBlockFallsAsOne) {
   EXPECT_LT(std::abs(b.residual), 1e-6 * b.external);
 }
 
+// A DE model built at an event reads its conditions' functions at the run's time: a ramp
+// condition on the face the event turns into DEs goes on where it was.
+TEST(DeConditions, ANewModelReadsItsFunctionsAtTheEventsTime) {
+  CaseFile c = block();
+  BoundarySection drive;
+  drive.name = "drive";
+  drive.kind = ConditionKind::velocity;
+  drive.point = {0, 0, 0.08};
+  drive.normal = {0, 0, 1};
+  drive.components = {"z"};
+  drive.function = FunctionKind::ramp;
+  drive.t0 = 0;
+  drive.t1 = 1e-3;
+  drive.v0 = 0;
+  drive.v1 = 1;
+  c.boundary_conditions.push_back(drive);
+  Simulation sim(c, fs::path(FDEM_DATA_DIR));
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 200; ++k) sim.step(dt);
+  sim.substitute_now(elements_above(sim, 0.06), dt);
+  const double dt2 = sim.stable_step();
+  sim.start(dt2);
+  for (int k = 0; k < 20; ++k) sim.step(dt2);
+  ASSERT_TRUE(sim.de());
+  const Index bc = sim.model().de_condition(0);
+  ASSERT_GE(bc, 0);
+  const double v = sim.time() / 1e-3; // the ramp now
+  const KinematicBC& held = sim.de()->boundary_conditions()[static_cast<std::size_t>(bc)];
+  ASSERT_FALSE(held.particles.empty());
+  for (const Index p : held.particles)
+    EXPECT_NEAR(sim.de()->particles().velocity(p, 2), v, 2.0 * dt2 / 1e-3) << "DE " << p;
+}
+
 void expect_refused(const CaseFile& c, const std::string& words) {
   try {
     Simulation sim(c, fs::path(FDEM_DATA_DIR));
