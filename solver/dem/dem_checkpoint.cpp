@@ -98,6 +98,8 @@ void DemModel::save_state(StateArchive& a, const std::string& p) const {
   a.put(p + "coupling/particles", std::span<const std::int64_t>(coupling_particles_));
   put_vec3s(a, p + "coupling/forces", coupling_forces_);
   put_vec3s(a, p + "coupling/torques", coupling_torques_);
+  a.put(p + "state_force/particles", std::span<const std::int64_t>(state_force_particles_));
+  put_vec3s(a, p + "state_force/forces", state_forces_);
 }
 
 void DemModel::restore_state(const StateArchive& a, const std::string& p) {
@@ -168,6 +170,17 @@ void DemModel::restore_state(const StateArchive& a, const std::string& p) {
   coupling_particles_ = indices(a, p + "coupling/particles");
   coupling_forces_ = get_vec3s(a, p + "coupling/forces");
   coupling_torques_ = get_vec3s(a, p + "coupling/torques");
+  state_force_particles_.clear();
+  state_forces_.clear();
+  if (a.has(p + "state_force/particles")) { // checkpoints before impactors have none
+    state_force_particles_ = indices(a, p + "state_force/particles");
+    state_forces_ = get_vec3s(a, p + "state_force/forces");
+    if (state_forces_.size() != state_force_particles_.size())
+      throw_bad_shape(p + "state_force/forces");
+    for (const Index k : state_force_particles_)
+      if (k < 0 || k >= n)
+        throw_input("checkpoint: impactor contact particle ", k, " out of range");
+  }
   if (coupling_forces_.size() != coupling_particles_.size() ||
       coupling_torques_.size() != coupling_particles_.size())
     throw_bad_shape(p + "coupling");

@@ -185,6 +185,13 @@ Index DemModel::add_load(LoadBC load) {
   return static_cast<Index>(loads_.size()) - 1;
 }
 
+void DemModel::set_state_force(StateForce f) {
+  state_force_ = std::move(f);
+  state_force_particles_.clear();
+  state_forces_.clear();
+  if (initialized_) compute_forces();
+}
+
 // ---------------------------------------------------------------- velocity fields
 
 void DemModel::change_velocities(const std::vector<Index>& set,
@@ -531,6 +538,13 @@ void DemModel::compute_forces() {
       state_.torque.row(p) += s * load.torque.transpose();
     }
   }
+  if (state_force_) {
+    state_force_particles_.clear();
+    state_forces_.clear();
+    state_force_(state_, state_force_particles_, state_forces_);
+    for (std::size_t k = 0; k < state_force_particles_.size(); ++k)
+      state_.force.row(state_force_particles_[k]) += state_forces_[k].transpose();
+  }
 }
 
 bool DemModel::extends(const DemModel& previous) const {
@@ -652,6 +666,8 @@ double DemModel::load_power_half(double t, double half_dt) const {
             load.torque.dot(state_.angular_velocity.row(p).transpose()));
     }
   }
+  for (std::size_t k = 0; k < state_force_particles_.size(); ++k)
+    w += half_dt * state_forces_[k].dot(state_.velocity.row(state_force_particles_[k]).transpose());
   return w;
 }
 
@@ -887,6 +903,9 @@ void DemModel::end_step() {
                       load.torque.squaredNorm() / state_.inertia[p]);
     }
   }
+  for (std::size_t k = 0; k < state_force_particles_.size(); ++k)
+    load_offset +=
+        0.5 * h * h * state_forces_[k].squaredNorm() / state_.mass[state_force_particles_[k]];
   for (std::size_t k = 0; k < coupling_particles_.size(); ++k) {
     const Index p = coupling_particles_[k];
     load_offset += 0.5 * h * h *

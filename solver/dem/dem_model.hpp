@@ -130,6 +130,12 @@ public:
   // A dof may be prescribed by one condition only (InputError otherwise).
   Index add_boundary_condition(KinematicBC bc);
   Index add_load(LoadBC load);
+  // Forces that depend on the state (contact with a rigid impactor, solver/model/impactor.hpp):
+  // called at every force evaluation with the particles' state, it fills the particles it
+  // pushes and their forces. Their work counts with the loads'.
+  using StateForce = std::function<void(const ParticleState&, std::vector<Index>& particles,
+                                        std::vector<Vec3>& forces)>;
+  void set_state_force(StateForce f);
   const std::vector<KinematicBC>& boundary_conditions() const { return bcs_; }
   const std::vector<LoadBC>& loads() const { return loads_; }
   // Total reaction force the condition applies to its particles (prescribed components),
@@ -272,6 +278,9 @@ private:
 
   std::vector<KinematicBC> bcs_;
   std::vector<LoadBC> loads_;
+  StateForce state_force_;
+  std::vector<Index> state_force_particles_; // of the last force evaluation
+  std::vector<Vec3> state_forces_;
   std::vector<std::uint8_t>
       mask_; // bits 0–2: translation component prescribed; bit 3: rotation held
   std::vector<PrescribedDof> prescribed_;

@@ -91,6 +91,7 @@ void compute_external_force(const FemModel& model, FemState& state) {
     for (Index i = 0; i < model.num_nodes(); ++i)
       if (state.node_active[static_cast<std::size_t>(i)])
         state.f_ext.row(i) += state.mass[i] * model.body_acceleration.transpose();
+  if (model.state_force) model.state_force(state, state.f_ext);
 }
 
 void compute_acceleration(const FemModel& model, FemState& state) {

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,8 @@ struct ResolvedLoad {
   Vec3 force_per_node = Vec3::Zero(); // times scale(t)
   TimeFunction scale = TimeFunction::constant(1.0);
 };
+
+struct FemState;
 
 struct FemModel {
   VolumeMesh mesh;
@@ -58,6 +61,9 @@ struct FemModel {
   std::vector<ResolvedLoad> loads;
   std::vector<SurfaceLoad> surface_loads; // on the faces of active elements
   Vec3 body_acceleration = Vec3::Zero();  // body force per unit mass (m/s²)
+  // Forces that depend on the state (contact with a rigid impactor), added to f_ext at
+  // state.time by compute_external_force; empty: none.
+  std::function<void(const FemState&, MatX3d& f_ext)> state_force;
   std::vector<InitialVelocity> initial_velocities;
 
   Index num_nodes() const { return mesh.num_nodes(); }

@@ -51,16 +51,99 @@ double CoupledModel::dt_de() const {
 void CoupledModel::start(double dt) {
   if (coupled()) start_coupled(fe_, fs_, *de_, coupling_, dt, work_);
   if (de_) de_->prepare();
+  for (Impactor& imp : impactors_) imp.force = force_on_impactor(imp);
 }
 
 void CoupledModel::step(double dt) {
+  // The impactors drift first: the parts' forces at t^{n+1} read where they are then.
+  for (Impactor& imp : impactors_) imp.predict(dt);
   if (coupled())
     coupled_step(fe_, fs_, *de_, coupling_, dt, dt, work_);
   else if (de_)
     de_->step(dt);
   else
     fdem::step(fe_, fs_, dt);
+  for (Impactor& imp : impactors_) {
+    imp.force = force_on_impactor(imp);
+    imp.correct();
+  }
   time_ += dt;
+}
+
+void CoupledModel::add_impactor(Impactor imp) {
+  const std::string what = "impactor '" + imp.name + "'";
+  if (!(imp.axis.norm() > 0.0) || !imp.axis.allFinite())
+    throw_input(what, ": axis must be a non-zero vector");
+  imp.axis.normalize();
+  if (imp.shape != Impactor::Shape::half_space && !(imp.radius > 0.0))
+    throw_input(what, ": radius ", imp.radius, " m (allowed > 0)");
+  if (!imp.imposed && !(imp.mass > 0.0))
+    throw_input(what, ": mass ", imp.mass, " kg (allowed > 0, or motion: imposed)");
+  if (!(imp.kappa > 0.0 && imp.kappa <= 1.0))
+    throw_input(what, ": kappa ", imp.kappa, " (allowed (0, 1])");
+  if (!imp.position.allFinite() || !imp.velocity.allFinite())
+    throw_input(what, ": position and velocity must be finite");
+  Vec3 n;
+  for (Index i = 0; i < fe_.num_nodes(); ++i) {
+    if (!fs_.node_active[static_cast<std::size_t>(i)]) continue;
+    const Vec3 x = (fe_.mesh.nodes.row(i) + fs_.u.row(i)).transpose();
+    if (imp.gap(x, n) < 0.0)
+      throw_input(what, ": starts inside the body (FE node ", i, " at (", x.transpose(), ") is ",
+                  -imp.gap(x, n), " m inside it); move it clear of the body");
+  }
+  if (de_)
+    for (Index p = 0; p < de_->num_particles(); ++p) {
+      const Vec3 x = de_->particles().position.row(p).transpose();
+      if (imp.gap(x, n) < de_->particles().radius[p])
+        throw_input(what, ": starts inside the body (DE ", p, " at (", x.transpose(),
+                    ") overlaps it); move it clear of the body");
+    }
+  impactors_.push_back(std::move(imp));
+  install_state_forces();
+}
+
+// Each part asks the impactors for its contact forces at every force evaluation.
+void CoupledModel::install_state_forces() {
+  if (impactors_.empty()) return;
+  fe_.state_force = [this](const FemState& st, MatX3d& f_ext) {
+    for (Index i = 0; i < fe_.num_nodes(); ++i) {
+      if (!st.node_active[static_cast<std::size_t>(i)]) continue;
+      const Vec3 x = (fe_.mesh.nodes.row(i) + st.u.row(i)).transpose();
+      for (const Impactor& imp : impactors_)
+        f_ext.row(i) += imp.contact_force(x, 0.0, st.mass[i]).transpose();
+    }
+  };
+  if (de_)
+    de_->set_state_force(
+        [this](const ParticleState& ps, std::vector<Index>& particles, std::vector<Vec3>& forces) {
+          for (Index p = 0; p < ps.position.rows(); ++p) {
+            Vec3 f = Vec3::Zero();
+            for (const Impactor& imp : impactors_)
+              f += imp.contact_force(ps.position.row(p).transpose(), ps.radius[p], ps.mass[p]);
+            if (f.squaredNorm() > 0.0) {
+              particles.push_back(p);
+              forces.push_back(f);
+            }
+          }
+        });
+}
+
+// The same forces the parts received, from the same positions: the impactor takes exactly
+// their opposite.
+Vec3 CoupledModel::force_on_impactor(const Impactor& imp) const {
+  Vec3 f = Vec3::Zero();
+  if (fe_active_ > 0)
+    for (Index i = 0; i < fe_.num_nodes(); ++i) {
+      if (!fs_.node_active[static_cast<std::size_t>(i)]) continue;
+      const Vec3 x = (fe_.mesh.nodes.row(i) + fs_.u.row(i)).transpose();
+      f -= imp.contact_force(x, 0.0, fs_.mass[i]);
+    }
+  if (de_) {
+    const ParticleState& ps = de_->particles();
+    for (Index p = 0; p < ps.position.rows(); ++p)
+      f -= imp.contact_force(ps.position.row(p).transpose(), ps.radius[p], ps.mass[p]);
+  }
+  return f;
 }
 
 DeSet CoupledModel::de_set() const {
@@ -211,6 +294,7 @@ void CoupledModel::install_de(const DeSet& a) {
   for (std::optional<KinematicBC>& bc : de_conditions_(a.reference, a.radius))
     de_bc_index_.push_back(bc ? de_->add_boundary_condition(std::move(*bc)) : -1);
   install_de_loads(a);
+  install_state_forces();
 }
 
 namespace {
@@ -341,6 +425,15 @@ void CoupledModel::install_coupling(const DeSet& a, bool strict_interface) {
 void CoupledModel::save_state(StateArchive& a) const {
   const std::string p = "sim/";
   a.put_scalar(p + "time", time_);
+  for (std::size_t k = 0; k < impactors_.size(); ++k) {
+    const Impactor& imp = impactors_[k];
+    const std::string q = p + "impactors/" + std::to_string(k) + "/";
+    const std::vector<double> v{imp.position.x(), imp.position.y(), imp.position.z(),
+                                imp.velocity.x(), imp.velocity.y(), imp.velocity.z(),
+                                imp.force.x(),    imp.force.y(),    imp.force.z(),
+                                imp.dt,           imp.last_step};
+    a.put(q + "state", std::span<const double>(v));
+  }
   fdem::save_state(fs_, a, p + "fe/");
   a.put(p + "element_region", std::span<const std::int64_t>(element_region_));
   a.put_scalar(p + "work_fe", work_.fe);
@@ -383,6 +476,17 @@ void CoupledModel::restore_state(const StateArchive& a) {
   }
   fe_active_ = count_active(fs_);
   time_ = a.scalar(p + "time");
+  for (std::size_t k = 0; k < impactors_.size(); ++k) {
+    const std::string q = p + "impactors/" + std::to_string(k) + "/state";
+    const std::vector<double> v = a.doubles(q);
+    if (v.size() != 11) throw_bad_shape(q);
+    Impactor& imp = impactors_[k];
+    imp.position = Vec3(v[0], v[1], v[2]);
+    imp.velocity = Vec3(v[3], v[4], v[5]);
+    imp.force = Vec3(v[6], v[7], v[8]);
+    imp.dt = v[9];
+    imp.last_step = v[10];
+  }
   work_.fe = a.scalar(p + "work_fe");
   const std::vector<double> retired = a.doubles(p + "retired");
   if (retired.size() != 4) throw_bad_shape(p + "retired");

@@ -19,6 +19,7 @@
 #include "solver/dem/dem_model.hpp"
 #include "solver/fem/fem_model.hpp"
 #include "solver/model/de_set.hpp"
+#include "solver/model/impactor.hpp"
 
 #include <functional>
 #include <limits>
@@ -76,6 +77,11 @@ public:
   // The force surface load k (fe().surface_loads) applies now: its FE faces whose elements
   // are active and the DEs that took over the others.
   Vec3 load_resultant(std::size_t k) const;
+
+  // Rigid impactors (impactor.hpp), stepped with the parts. InputError for a shape out of
+  // range or an impactor that starts inside the body (an FE node or a DE within it).
+  void add_impactor(Impactor impactor);
+  const std::vector<Impactor>& impactors() const { return impactors_; }
   double time() const { return time_; }
 
   double dt_fe() const; // ∞ without an FE part
@@ -132,6 +138,8 @@ public:
 private:
   void install_de(const DeSet& des);
   void install_de_loads(const DeSet& des);
+  void install_state_forces();
+  Vec3 force_on_impactor(const Impactor& impactor) const; // −Σ of the parts' contact forces
   void install_coupling(const DeSet& des, bool strict_interface);
 
   FemModel fe_;
@@ -141,6 +149,7 @@ private:
   DemParameters de_params_;
   DeConditionFactory de_conditions_;
   std::vector<Index> de_load_index_; // per surface load: its load in the DE model, or −1
+  std::vector<Impactor> impactors_;
   CouplingSettings coupling_settings_;
   std::unique_ptr<DemModel> de_;
   std::vector<Index> de_bc_index_;

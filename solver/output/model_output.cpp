@@ -119,6 +119,12 @@ HistoryRow history_row_of(const CoupledModel& m, std::span<const std::string> co
   }
   for (std::size_t k = 0; k < m.fe().surface_loads.size(); ++k)
     row.reaction.emplace_back(m.fe().surface_loads[k].name, m.load_resultant(k));
+  for (const Impactor& imp : m.impactors())
+    row.series.emplace_back("impactor_" + imp.name,
+                            std::vector<double>{imp.position.x(), imp.position.y(),
+                                                imp.position.z(), imp.velocity.x(),
+                                                imp.velocity.y(), imp.velocity.z(), imp.force.x(),
+                                                imp.force.y(), imp.force.z()});
   row.series.emplace_back("work_coupling", std::vector<double>{b.coupling});
   row.series.emplace_back("energy_residual", std::vector<double>{b.residual});
   row.series.emplace_back(

@@ -255,6 +255,37 @@ void BodyForceSection::declare(Section<BodyForceSection>& s) {
          "[0, 0, -9.81]); its work counts in the energy balance");
 }
 
+void ImpactorSection::declare(Section<ImpactorSection>& s) {
+  s.string("name", &ImpactorSection::name, required,
+           "unique name; keys /history/series/impactor_<name> (position, velocity, and the "
+           "body's force on it: 9 columns)");
+  s.choice("shape", &ImpactorSection::shape,
+           {{"sphere", ImpactorShape::sphere},
+            {"cylinder", ImpactorShape::cylinder},
+            {"half_space", ImpactorShape::half_space}},
+           "a sphere, a cylinder (finite with `length`, else infinite) or a half-space (a "
+           "rigid wall behind a plane)");
+  s.vec3("position", &ImpactorSection::position, required, Range::any(),
+         "centre of the sphere or cylinder, or a point of the half-space's plane [m]");
+  s.vec3("axis", &ImpactorSection::axis, Range::any(),
+         "cylinder: its axis; half-space: the plane's normal, pointing out of the wall "
+         "towards the body");
+  s.real("radius", &ImpactorSection::radius, Range::non_negative(),
+         "sphere, cylinder: radius [m] (> 0)");
+  s.real("length", &ImpactorSection::length, Range::non_negative(),
+         "cylinder: length along its axis [m] (0: infinite)");
+  s.real("mass", &ImpactorSection::mass, Range::non_negative(),
+         "mass [kg] (> 0 unless motion is imposed)");
+  s.vec3("velocity", &ImpactorSection::velocity, Range::any(), "velocity at t = 0 [m/s]");
+  s.choice("motion", &ImpactorSection::motion,
+           {{"free", ImpactorMotion::free}, {"imposed", ImpactorMotion::imposed}},
+           "free: moved by the contact forces (momentum exchanged with the body); imposed: "
+           "keeps its velocity whatever the force");
+  s.real("kappa", &ImpactorSection::kappa, Range::closed(1e-3, 1.0),
+         "penalty: each contact point of mass m gets the stiffness m (kappa/dt)^2, an "
+         "oscillation at kappa/dt that keeps the explicit step stable");
+}
+
 void ProbeSection::declare(Section<ProbeSection>& s) {
   s.string("name", &ProbeSection::name, required,
            "unique name; keys /history/series/<name>_fe and <name>_de");
@@ -285,6 +316,8 @@ void CaseFile::declare(Section<CaseFile>& s) {
          "tractions and pressures on free faces, passed to the DEs at those faces when their "
          "elements are substituted");
   s.section("body_force", &CaseFile::body_force, "a body force on FE and DE alike");
+  s.list("impactors", &CaseFile::impactors,
+         "rigid bodies in penalty contact with the FE nodes and DEs");
   s.list("probes", &CaseFile::probes, "interface displacement probes");
   s.section("output", &CaseFile::output, "what results.h5 holds");
 }

@@ -35,6 +35,8 @@ enum class ConditionKind { fixed, symmetry, displacement, velocity };
 enum class NodeSelection { plane, box, group, all };
 enum class FunctionKind { constant, ramp, sinusoid, table };
 enum class LoadKind { traction, pressure };
+enum class ImpactorShape { sphere, cylinder, half_space };
+enum class ImpactorMotion { free, imposed };
 
 struct NotchedPlateSection {
   double length = 3.0, width = 1.0, thickness = 0.1, notch_depth = 0.1, notch_width = 0.02;
@@ -156,6 +158,20 @@ struct BodyForceSection {
   static void declare(Section<BodyForceSection>& s);
 };
 
+// A rigid impactor in penalty contact with the body (solver/model/impactor.hpp).
+struct ImpactorSection {
+  std::string name;
+  ImpactorShape shape = ImpactorShape::sphere;
+  std::array<double, 3> position{0, 0, 0}; // centre, or a point of the half-space's plane
+  std::array<double, 3> axis{0, 0, 1};     // cylinder axis, or the half-space's outward normal
+  double radius = 0, length = 0;           // m; length 0: an infinite cylinder
+  double mass = 0;                         // kg
+  std::array<double, 3> velocity{0, 0, 0}; // m/s at t = 0
+  ImpactorMotion motion = ImpactorMotion::free;
+  double kappa = 0.5;
+  static void declare(Section<ImpactorSection>& s);
+};
+
 struct ProbeSection {
   std::string name;
   std::array<double, 3> point{0, 0, 0};
@@ -179,6 +195,7 @@ struct CaseFile {
   std::vector<BoundarySection> boundary_conditions;
   std::vector<LoadSection> loads;
   BodyForceSection body_force;
+  std::vector<ImpactorSection> impactors;
   std::vector<ProbeSection> probes;
   OutputSection output;
   static void declare(Section<CaseFile>& s);

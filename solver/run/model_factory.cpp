@@ -204,11 +204,12 @@ FemModel make_fe_model(const CaseFile& c, const fs::path& case_dir) {
   std::vector<std::string> names;
   for (const auto& b : c.boundary_conditions) names.push_back(b.name);
   for (const auto& l : c.loads) names.push_back(l.name);
+  for (const auto& i : c.impactors) names.push_back("impactor " + i.name);
   for (const auto& p : c.probes) names.push_back("probe " + p.name);
   std::sort(names.begin(), names.end());
   const auto dup = std::adjacent_find(names.begin(), names.end());
   if (dup != names.end())
-    throw_input("boundary_conditions/loads/probes: name '", *dup, "' used twice");
+    throw_input("boundary_conditions/loads/impactors/probes: name '", *dup, "' used twice");
   // The run's memory is checked before anything that scales with it is built (the mesh
   // of a box is refused from its cell counts alone, docs/memory.md).
   if (const std::optional<RunMemoryCounts> box = box_memory_counts(c.mesh))
@@ -314,6 +315,23 @@ std::optional<DeCalibration> look_up_calibration(const CaseFile& c, const fs::pa
                                                      : FailureCriterion::axial_strain(threshold);
   }
   return out;
+}
+
+Impactor impactor_of(const ImpactorSection& s) {
+  Impactor imp;
+  imp.name = s.name;
+  imp.shape = s.shape == ImpactorShape::cylinder     ? Impactor::Shape::cylinder
+              : s.shape == ImpactorShape::half_space ? Impactor::Shape::half_space
+                                                     : Impactor::Shape::sphere;
+  imp.position = vec(s.position);
+  imp.axis = vec(s.axis);
+  imp.radius = s.radius;
+  imp.length = s.length;
+  imp.mass = s.mass;
+  imp.velocity = vec(s.velocity);
+  imp.imposed = s.motion == ImpactorMotion::imposed;
+  imp.kappa = s.kappa;
+  return imp;
 }
 
 std::unique_ptr<CoupledModel> make_coupled_model(const CaseFile& c, FemModel fe,

@@ -33,6 +33,9 @@ std::optional<DeCalibration> look_up_calibration(const CaseFile& c,
                                                  const std::filesystem::path& case_dir);
 
 // The coupled model before any DE region exists, with the DE side of the case's conditions.
+// The impactor a case declares (solver/model/impactor.hpp).
+Impactor impactor_of(const ImpactorSection& s);
+
 std::unique_ptr<CoupledModel> make_coupled_model(const CaseFile& c, FemModel fe,
                                                  const std::optional<DeCalibration>& calibration);
 

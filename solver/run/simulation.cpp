@@ -46,6 +46,7 @@ Simulation::Simulation(CaseFile c, std::filesystem::path case_dir) : c_(std::mov
     remesher_->make_template(*model_);
   if (c_.de.initial_region != InitialRegion::none)
     remesher_->initial_region(*model_, initial_elements(c_.de, model_->fe().mesh));
+  for (const ImpactorSection& s : c_.impactors) model_->add_impactor(impactor_of(s));
 
   // Conditions that hold nothing in either part are mistakes.
   for (std::size_t k = 0; k < c_.boundary_conditions.size(); ++k) {

@@ -52,8 +52,8 @@ TEST(CaseFileDefaults, EveryDeclaredDefaultIsTheStructInitialiser) {
   const int compared = expect_defaults_are_initial_values(*fdem::spec_of<fdem::CaseFile>(), &c, "");
   // Every key but the required ones: title and initial_velocity, mesh 6 (+ notched_plate 9,
   // kalthoff 9), material 0, time 2, de 16, remesh 13, a boundary condition 22, a load 21,
-  // body_force 1, a probe 0, output 2.
-  EXPECT_EQ(compared, 2 + 24 + 0 + 2 + 16 + 13 + 22 + 21 + 1 + 0 + 2);
+  // body_force 1, an impactor 8, a probe 0, output 2.
+  EXPECT_EQ(compared, 2 + 24 + 0 + 2 + 16 + 13 + 22 + 21 + 1 + 8 + 0 + 2);
 }
 
 TEST(CaseFileDefaults, FillingTheDefaultsGivesTheDefaultConstructedCase) {

@@ -4,6 +4,7 @@
 // body force, half FE half DE, falls as one, u = ½ b t²; loads that select nothing or
 // mix kinds are refused naming the load.
 #include "shared/util/error.hpp"
+#include "solver/common/state_archive.hpp"
 #include "solver/run/run_case.hpp"
 #include "solver/run/simulation.hpp"
 
@@ -160,6 +161,103 @@ TEST(DeConditions, ANewModelReadsItsFunctionsAtTheEventsTime) {
   ASSERT_FALSE(held.particles.empty());
   for (const Index p : held.particles)
     EXPECT_NEAR(sim.de()->particles().velocity(p, 2), v, 2.0 * dt2 / 1e-3) << "DE " << p;
+}
+
+// A steel sphere strikes a free block (FE, or DE where it lands): the block and the sphere
+// exchange momentum, their total is kept to round-off, and the sphere is slowed.
+class ImpactOn : public ::testing::TestWithParam<bool> {};
+
+TEST_P(ImpactOn, AFreeBlockAndASphereKeepTheirTotalMomentum) {
+  CaseFile c = block();
+  c.remesh.enabled = false;
+  if (GetParam()) { // the top half DE from the start
+    c.de.initial_region = InitialRegion::box;
+    c.de.region_lo = {-1, -1, 0.04};
+    c.de.region_hi = {1, 1, 1};
+  }
+  ImpactorSection ball;
+  ball.name = "ball";
+  ball.shape = ImpactorShape::sphere;
+  ball.radius = 0.01;
+  ball.position = {0.021, 0.019, 0.08 + 0.0102};
+  ball.velocity = {0.5, 0, -10};
+  ball.mass = 0.3;
+  c.impactors.push_back(ball);
+  Simulation sim(c, fs::path(FDEM_DATA_DIR));
+  const auto momentum_now = [&]() -> Vec3 {
+    Vec3 p = momentum(sim.fe_state());
+    if (sim.de()) p += sim.de()->linear_momentum();
+    return p + sim.model().impactors()[0].mass * sim.model().impactors()[0].velocity;
+  };
+  const Vec3 p0 = momentum_now();
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  double largest_force = 0.0;
+  for (int k = 0; k < 1500; ++k) {
+    sim.step(dt);
+    largest_force = std::max(largest_force, sim.model().impactors()[0].force.norm());
+  }
+  const Impactor& imp = sim.model().impactors()[0];
+  EXPECT_GT(largest_force, 1e3);     // it struck
+  EXPECT_GT(imp.velocity.z(), -9.0); // and was slowed
+  EXPECT_LT((momentum_now() - p0).norm(), 1e-9 * p0.norm());
+}
+
+INSTANTIATE_TEST_SUITE_P(Parts, ImpactOn, ::testing::Values(false, true),
+                         [](const auto& p) { return std::string(p.param ? "De" : "Fe"); });
+
+// Mid-contact, a checkpoint holds the impactor: the restored run goes on bitwise.
+TEST(Impactor, ARunRestoredInContactContinuesBitwise) {
+  CaseFile c = block();
+  c.remesh.enabled = false;
+  c.de.initial_region = InitialRegion::box;
+  c.de.region_lo = {-1, -1, 0.04};
+  c.de.region_hi = {1, 1, 1};
+  ImpactorSection wall;
+  wall.name = "wall";
+  wall.shape = ImpactorShape::half_space;
+  wall.position = {0, 0, 0.08 + 1e-4};
+  wall.axis = {0, 0, -1}; // out of the wall, down towards the block
+  wall.velocity = {0, 0, -5};
+  wall.motion = ImpactorMotion::imposed;
+  c.impactors.push_back(wall);
+  Simulation sim(c, fs::path(FDEM_DATA_DIR));
+  const double dt = sim.stable_step();
+  sim.start(dt);
+  for (int k = 0; k < 200; ++k) sim.step(dt);
+  ASSERT_GT(sim.model().impactors()[0].force.norm(), 0.0); // in contact
+  StateArchive saved;
+  sim.save_state(saved);
+  Simulation copy(c, fs::path(FDEM_DATA_DIR));
+  copy.restore_state(saved);
+  for (int k = 0; k < 100; ++k) {
+    sim.step(dt);
+    copy.step(dt);
+  }
+  EXPECT_EQ(sim.de()->particles().position, copy.de()->particles().position);
+  EXPECT_EQ(sim.fe_state().u, copy.fe_state().u);
+  EXPECT_EQ(sim.model().impactors()[0].force, copy.model().impactors()[0].force);
+  EXPECT_EQ(sim.model().impactors()[0].position, copy.model().impactors()[0].position);
+  // Imposed: the wall kept its velocity while it pushed.
+  EXPECT_EQ(sim.model().impactors()[0].velocity, Vec3(0, 0, -5));
+}
+
+TEST(ImpactorInput, AnImpactorInsideTheBodyIsRefused) {
+  CaseFile c = block();
+  ImpactorSection ball;
+  ball.name = "ball";
+  ball.radius = 0.01;
+  ball.position = {0.02, 0.02, 0.085};
+  ball.mass = 1;
+  c.impactors.push_back(ball);
+  try {
+    Simulation sim(c, fs::path(FDEM_DATA_DIR));
+    FAIL() << "an impactor inside the body was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("impactor 'ball': starts inside the body"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 void expect_refused(const CaseFile& c, const std::string& words) {
