@@ -168,43 +168,48 @@ void RemeshSection::declare(Section<RemeshSection>& s) {
 
 namespace {
 
-// The selection keys of a condition or a load.
+// The selection keys of a condition or a load. The members are SelectionKeys' and
+// FunctionKeys', taken as members of S (a base's member pointer converts to the derived's).
 template <class S>
 void declare_selection(Section<S>& s, const std::string& what) {
-  s.choice("select", &S::select,
+  using Vec = std::array<double, 3> S::*;
+  s.choice("select", static_cast<NodeSelection S::*>(&S::select),
            {{"plane", NodeSelection::plane},
             {"box", NodeSelection::box},
             {"group", NodeSelection::group},
             {"all", NodeSelection::all}},
            what);
-  s.vec3("point", &S::point, Range::any(), "plane: a point on it [m]");
-  s.vec3("normal", &S::normal, Range::any(), "plane: its normal");
-  s.vec3("box_lo", &S::box_lo, Range::any(), "box: lower corner [m]");
-  s.vec3("box_hi", &S::box_hi, Range::any(), "box: upper corner [m]");
-  s.string("group", &S::group, "group: physical group name of the mesh");
+  s.vec3("point", static_cast<Vec>(&S::point), Range::any(), "plane: a point on it [m]");
+  s.vec3("normal", static_cast<Vec>(&S::normal), Range::any(), "plane: its normal");
+  s.vec3("box_lo", static_cast<Vec>(&S::box_lo), Range::any(), "box: lower corner [m]");
+  s.vec3("box_hi", static_cast<Vec>(&S::box_hi), Range::any(), "box: upper corner [m]");
+  s.string("group", static_cast<std::string S::*>(&S::group),
+           "group: physical group name of the mesh");
 }
 
 // The time function keys of a condition or a load.
 template <class S>
 void declare_function(Section<S>& s, const std::string& what, const std::string& constant) {
-  s.choice("function", &S::function,
+  using Real = double S::*;
+  using Reals = std::vector<double> S::*;
+  s.choice("function", static_cast<FunctionKind S::*>(&S::function),
            {{"constant", FunctionKind::constant},
             {"ramp", FunctionKind::ramp},
             {"sinusoid", FunctionKind::sinusoid},
             {"table", FunctionKind::table}},
            what);
-  s.real("value", &S::value, Range::any(), constant);
-  s.real("amplitude", &S::amplitude, Range::any(),
+  s.real("value", static_cast<Real>(&S::value), Range::any(), constant);
+  s.real("amplitude", static_cast<Real>(&S::amplitude), Range::any(),
          "sinusoid: offset + amplitude sin(2 pi t / period + phase)");
-  s.real("period", &S::period, Range::positive(), "sinusoid: period [s]");
-  s.real("phase", &S::phase, Range::any(), "sinusoid: phase [rad]");
-  s.real("offset", &S::offset, Range::any(), "sinusoid: offset");
-  s.real("t0", &S::t0, Range::any(), "ramp: start time [s]");
-  s.real("t1", &S::t1, Range::any(), "ramp: end time [s]");
-  s.real("v0", &S::v0, Range::any(), "ramp: value up to t0");
-  s.real("v1", &S::v1, Range::any(), "ramp: value from t1");
-  s.reals("times", &S::times, Range::any(), "table: times [s], increasing");
-  s.reals("values", &S::values, Range::any(), "table: values");
+  s.real("period", static_cast<Real>(&S::period), Range::positive(), "sinusoid: period [s]");
+  s.real("phase", static_cast<Real>(&S::phase), Range::any(), "sinusoid: phase [rad]");
+  s.real("offset", static_cast<Real>(&S::offset), Range::any(), "sinusoid: offset");
+  s.real("t0", static_cast<Real>(&S::t0), Range::any(), "ramp: start time [s]");
+  s.real("t1", static_cast<Real>(&S::t1), Range::any(), "ramp: end time [s]");
+  s.real("v0", static_cast<Real>(&S::v0), Range::any(), "ramp: value up to t0");
+  s.real("v1", static_cast<Real>(&S::v1), Range::any(), "ramp: value from t1");
+  s.reals("times", static_cast<Reals>(&S::times), Range::any(), "table: times [s], increasing");
+  s.reals("values", static_cast<Reals>(&S::values), Range::any(), "table: values");
 }
 
 } // namespace
@@ -220,7 +225,8 @@ void BoundarySection::declare(Section<BoundarySection>& s) {
            "displacement / velocity: the function on the components");
   declare_selection(
       s, "which FE nodes and DEs: near a plane, in a box, a mesh node group (FE only), all");
-  s.real("tolerance", &BoundarySection::tolerance, Range::non_negative(),
+  s.real("tolerance", static_cast<double BoundarySection::*>(&BoundarySection::tolerance),
+         Range::non_negative(),
          "plane/box distance tolerance [m] (0: 1e-9 x mesh diagonal); a DE is selected when "
          "its surface is within it, so boundary DEs one radius inside count");
   s.strings("components", &BoundarySection::components,
@@ -241,8 +247,8 @@ void LoadSection::declare(Section<LoadSection>& s) {
            "(a fixed direction, not a follower load; positive pushes into the body)");
   declare_selection(s, "which faces: the free faces of the mesh all of whose nodes lie near a "
                        "plane, in a box, in a mesh node group, or all free faces");
-  s.real("tolerance", &LoadSection::tolerance, Range::non_negative(),
-         "plane/box distance tolerance [m] (0: 1e-9 x mesh diagonal)");
+  s.real("tolerance", static_cast<double LoadSection::*>(&LoadSection::tolerance),
+         Range::non_negative(), "plane/box distance tolerance [m] (0: 1e-9 x mesh diagonal)");
   s.vec3("traction", &LoadSection::traction, Range::any(),
          "traction: the traction vector [Pa] at a function value of 1");
   declare_function(s, "time function of the load",

@@ -114,21 +114,30 @@ struct RemeshSection {
   static void declare(Section<RemeshSection>& s);
 };
 
-struct BoundarySection {
-  std::string name;
-  ConditionKind kind = ConditionKind::fixed;
+// The keys a condition and a load share: which nodes or faces (select …) and the time
+// function of the imposed value (function …).
+struct SelectionKeys {
   NodeSelection select = NodeSelection::plane;
   std::array<double, 3> point{0, 0, 0}, normal{0, 0, 1};
   std::array<double, 3> box_lo{0, 0, 0}, box_hi{0, 0, 0};
   std::string group;
   double tolerance = 0; // m; 0: 1e-9 × mesh diagonal (FE); DEs add their radius
-  std::vector<std::string> components{"x", "y", "z"};
-  int axis = 2; // symmetry: 0, 1, 2 for a plane normal to x, y, z
+};
+
+struct FunctionKeys {
   FunctionKind function = FunctionKind::constant;
   double value = 0;                                        // constant
   double amplitude = 0, period = 1, phase = 0, offset = 0; // sinusoid
   double t0 = 0, t1 = 1, v0 = 0, v1 = 0;                   // ramp
   std::vector<double> times, values;                       // table
+};
+
+struct BoundarySection : SelectionKeys, FunctionKeys {
+  BoundarySection() = default;
+  std::string name;
+  ConditionKind kind = ConditionKind::fixed;
+  std::vector<std::string> components{"x", "y", "z"};
+  int axis = 2; // symmetry: 0, 1, 2 for a plane normal to x, y, z
   static void declare(Section<BoundarySection>& s);
 };
 
@@ -136,20 +145,11 @@ struct BoundarySection {
 // faces all of whose nodes the selection takes. When their elements turn into DEs, the
 // load passes to the DEs at those faces (solver/model/coupled_model.hpp). The selection
 // and function keys are those of BoundarySection.
-struct LoadSection {
+struct LoadSection : SelectionKeys, FunctionKeys {
+  LoadSection() { value = 1; } // a traction's factor, by default the traction itself
   std::string name;
   LoadKind kind = LoadKind::traction;
-  NodeSelection select = NodeSelection::plane;
-  std::array<double, 3> point{0, 0, 0}, normal{0, 0, 1};
-  std::array<double, 3> box_lo{0, 0, 0}, box_hi{0, 0, 0};
-  std::string group;
-  double tolerance = 0;
   std::array<double, 3> traction{0, 0, 0}; // Pa, at a function value of 1
-  FunctionKind function = FunctionKind::constant;
-  double value = 1;                                        // constant
-  double amplitude = 0, period = 1, phase = 0, offset = 0; // sinusoid
-  double t0 = 0, t1 = 1, v0 = 0, v1 = 0;                   // ramp
-  std::vector<double> times, values;                       // table
   static void declare(Section<LoadSection>& s);
 };
 

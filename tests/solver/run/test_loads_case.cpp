@@ -3,6 +3,7 @@
 // acts on turn into DEs, with the energy balance closed around the event; a block under a
 // body force, half FE half DE, falls as one, u = ½ b t²; loads that select nothing or
 // mix kinds are refused naming the load.
+#include "block_case.hpp"
 #include "shared/util/error.hpp"
 #include "solver/common/state_archive.hpp"
 #include "solver/run/run_case.hpp"
@@ -18,21 +19,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A 0.04 x 0.04 x 0.08 m steel block, 4 x 4 x 8 H8, r = 2.5 mm DEs (the calibration
-// shipped in data/), events scripted.
 CaseFile block() {
-  CaseFile c;
-  c.mesh.source = MeshSource::box;
-  c.mesh.lo = {0, 0, 0};
-  c.mesh.hi = {0.04, 0.04, 0.08};
-  c.mesh.cells = {4, 4, 8};
-  c.material = {200e9, 0.3, 8000};
-  c.time.end_time = 1e-4;
-  c.de.radius_mean = 2.5e-3;
-  c.de.calibration_cache = "calibrations.h5";
-  c.remesh.enabled = true;
-  c.remesh.threshold = 1.0; // never met: events are scripted
-  return c;
+  return test::steel_block();
 }
 
 LoadSection pull_on_top(double t1) {
@@ -167,14 +155,20 @@ TEST(DeConditions, ANewModelReadsItsFunctionsAtTheEventsTime) {
 // exchange momentum, their total is kept to round-off, and the sphere is slowed.
 class ImpactOn : public ::testing::TestWithParam<bool> {};
 
-TEST_P(ImpactOn, AFreeBlockAndASphereKeepTheirTotalMomentum) {
+// The block without events, its top half DE from the start if `top_de`.
+CaseFile struck_block(bool top_de) {
   CaseFile c = block();
   c.remesh.enabled = false;
-  if (GetParam()) { // the top half DE from the start
+  if (top_de) {
     c.de.initial_region = InitialRegion::box;
     c.de.region_lo = {-1, -1, 0.04};
     c.de.region_hi = {1, 1, 1};
   }
+  return c;
+}
+
+TEST_P(ImpactOn, AFreeBlockAndASphereKeepTheirTotalMomentum) {
+  CaseFile c = struck_block(GetParam());
   ImpactorSection ball;
   ball.name = "ball";
   ball.shape = ImpactorShape::sphere;
@@ -208,11 +202,7 @@ INSTANTIATE_TEST_SUITE_P(Parts, ImpactOn, ::testing::Values(false, true),
 
 // Mid-contact, a checkpoint holds the impactor: the restored run goes on bitwise.
 TEST(Impactor, ARunRestoredInContactContinuesBitwise) {
-  CaseFile c = block();
-  c.remesh.enabled = false;
-  c.de.initial_region = InitialRegion::box;
-  c.de.region_lo = {-1, -1, 0.04};
-  c.de.region_hi = {1, 1, 1};
+  CaseFile c = struck_block(true);
   ImpactorSection wall;
   wall.name = "wall";
   wall.shape = ImpactorShape::half_space;

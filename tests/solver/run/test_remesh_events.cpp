@@ -2,6 +2,7 @@
 // momentum across an event, a substitution inside a uniformly moving body changes
 // nothing, both coalescence modes on a two-event case, and the reduced notched plate
 // (data/cases/small/02_notched_plate.yaml) reaches its expected outcome.
+#include "block_case.hpp"
 #include "shared/config/parameters.hpp"
 #include "shared/io/calibration_cache.hpp"
 #include "shared/io/calibration_recipes.hpp"
@@ -26,20 +27,9 @@ namespace {
 
 const fs::path kCases = fs::path(FDEM_DATA_DIR) / "cases";
 
-// A free 0.04 x 0.04 x 0.08 m steel block, 4 x 4 x 8 H8, remeshing armed but never
-// triggered by the criterion (events are scripted), moving uniformly.
+// The free steel block of block_case.hpp, moving uniformly.
 CaseFile block_case(Coalescence coalescence) {
-  CaseFile c;
-  c.mesh.source = MeshSource::box;
-  c.mesh.lo = {0, 0, 0};
-  c.mesh.hi = {0.04, 0.04, 0.08};
-  c.mesh.cells = {4, 4, 8};
-  c.material = {200e9, 0.3, 8000};
-  c.time.end_time = 1e-4;
-  c.de.radius_mean = 2.5e-3;
-  c.de.calibration_cache = "calibrations.h5";
-  c.remesh.enabled = true;
-  c.remesh.threshold = 1.0; // never met
+  CaseFile c = test::steel_block();
   c.remesh.coalescence = coalescence;
   c.initial_velocity = {1.0, -2.0, 3.0};
   return c;
