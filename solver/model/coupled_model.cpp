@@ -12,6 +12,8 @@
 #include <algorithm>
 #include <limits>
 #include <numbers>
+#include <optional>
+#include <unordered_map>
 
 namespace fdem {
 
@@ -317,6 +319,35 @@ bool de_at_face(const LoadedFace& face, const MatX3d& nodes, const Vec3& x, doub
   return true;
 }
 
+// The DEs by cell of a uniform grid, to find those near a face without a pass over all.
+struct DeGrid {
+  Vec3 lo;
+  double h = 1.0;
+  std::unordered_map<std::int64_t, std::vector<Index>> cells;
+
+  DeGrid(const MatX3d& x, double cell) : h(cell) {
+    lo = x.rows() > 0 ? Vec3(x.colwise().minCoeff().transpose()) : Vec3::Zero();
+    for (Index p = 0; p < x.rows(); ++p) cells[key(cell_of(x.row(p).transpose()))].push_back(p);
+  }
+  Eigen::Array3i cell_of(const Vec3& y) const { return ((y - lo) / h).array().floor().cast<int>(); }
+  static std::int64_t key(const Eigen::Array3i& c) {
+    return (static_cast<std::int64_t>(c.x()) * 2097152 + c.y()) * 2097152 + c.z();
+  }
+  // The DEs in the cells that a ball of radius `reach` about `c` overlaps, ascending.
+  std::vector<Index> near(const Vec3& c, double reach) const {
+    const Eigen::Array3i a = cell_of(c - Vec3::Constant(reach));
+    const Eigen::Array3i b = cell_of(c + Vec3::Constant(reach));
+    std::vector<Index> out;
+    for (int i = a.x(); i <= b.x(); ++i)
+      for (int j = a.y(); j <= b.y(); ++j)
+        for (int k = a.z(); k <= b.z(); ++k)
+          if (const auto it = cells.find(key(Eigen::Array3i(i, j, k))); it != cells.end())
+            out.insert(out.end(), it->second.begin(), it->second.end());
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+};
+
 } // namespace
 
 void CoupledModel::install_de_loads(const DeSet& a) {
@@ -333,6 +364,8 @@ void CoupledModel::install_de_loads(const DeSet& a) {
   }
   const double tol =
       1e-9 * (fe_.mesh.nodes.colwise().maxCoeff() - fe_.mesh.nodes.colwise().minCoeff()).norm();
+  const double r_max = n > 0 ? a.radius.maxCoeff() : 0.0;
+  std::optional<DeGrid> grid;
   for (std::size_t k = 0; k < fe_.surface_loads.size(); ++k) {
     const SurfaceLoad& load = fe_.surface_loads[k];
     // Each substituted face's resultant, shared among the DEs at it by r² (the area a DE
@@ -343,10 +376,18 @@ void CoupledModel::install_de_loads(const DeSet& a) {
     Vec3 lost = Vec3::Zero();
     for (const LoadedFace& face : load.faces) {
       if (fs_.element_active[static_cast<std::size_t>(face.element)]) continue;
+      if (!grid) grid.emplace(a.reference, std::max(2.5 * r_max, 1e-12));
+      // A DE at the face lies within r of its outline and 1.5 r behind it.
+      double face_radius = 0.0;
+      for (int c = 0; c < face.num_nodes; ++c)
+        face_radius = std::max(
+            face_radius, (fe_.mesh.nodes.row(face.nodes[static_cast<std::size_t>(c)]).transpose() -
+                          face.centroid)
+                             .norm());
+      const double reach = face_radius + 2.5 * r_max + tol;
       std::vector<Index> at;
       double weight = 0.0;
-      const double reach = std::sqrt(face.area) + 2.0 * a.radius.maxCoeff();
-      for (Index p = 0; p < n; ++p) {
+      for (const Index p : grid->near(face.centroid, reach)) {
         const Vec3 x = a.reference.row(p).transpose();
         if ((x - face.centroid).norm() > reach) continue;
         if (!de_at_face(face, fe_.mesh.nodes, x, a.radius[p], tol)) continue;
