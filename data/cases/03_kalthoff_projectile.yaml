@@ -3,9 +3,11 @@
 # model carries half of it, 0.393 kg) hits the edge x = 0 at 16.5 m/s over y < 25 mm. Being
 # rigid, its face moves the edge at its own velocity (an elastic projectile of the same
 # steel would give about half its speed, so the experiment's 33 m/s), and the plate slows
-# it: measured, 16.5 to 10.9 m/s by 20 us under a mean contact force of 1.0e5 N. The
-# contact is the penalty of solver/model/impactor.hpp; force and motion are in
-# /history/series/impactor_projectile (docs/loads.md).
+# it: measured, 16.5 to 10.9 m/s by 20 us and to 1.4 m/s by 90 us. So this light
+# projectile loads the notch tip for a much shorter time than the imposed edge velocity
+# does: 235 broken beams at 90 us against 2,398, and no crack at ~70 degrees (docs/loads.md).
+# The contact is the penalty of solver/model/impactor.hpp; force and motion are in
+# /history/series/impactor_projectile.
 title: Kalthoff-Winkler half plate struck by a 50 mm steel cylinder at 33 m/s
 mesh:
   source: kalthoff
