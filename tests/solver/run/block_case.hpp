@@ -2,7 +2,14 @@
 // The small case the run tests build on: a 0.04 x 0.04 x 0.08 m steel block, 4 x 4 x 8 H8,
 // r = 2.5 mm DEs (the calibration shipped in data/), remeshing armed but never triggered
 // by the criterion (tests script their events).
+#include "solver/common/state_archive.hpp"
 #include "solver/run/case_file.hpp"
+#include "solver/run/simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <memory>
 
 namespace fdem::test {
 
@@ -19,6 +26,23 @@ inline CaseFile steel_block() {
   c.remesh.enabled = true;
   c.remesh.threshold = 1.0; // never met
   return c;
+}
+
+// A simulation of case `c` restored from `saved` (a checkpoint of `sim` now), stepped
+// `steps` times beside `sim` with `dt`: both must then hold the same DE positions and FE
+// displacements, bit for bit. Returns the copy for further checks.
+inline std::unique_ptr<Simulation> restored_beside(Simulation& sim, const CaseFile& c,
+                                                   const StateArchive& saved, double dt,
+                                                   int steps) {
+  auto copy = std::make_unique<Simulation>(c, std::filesystem::path(FDEM_DATA_DIR));
+  copy->restore_state(saved);
+  for (int k = 0; k < steps; ++k) {
+    sim.step(dt);
+    copy->step(dt);
+  }
+  EXPECT_EQ(sim.de()->particles().position, copy->de()->particles().position);
+  EXPECT_EQ(sim.fe_state().u, copy->fe_state().u);
+  return copy;
 }
 
 } // namespace fdem::test

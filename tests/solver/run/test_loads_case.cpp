@@ -218,16 +218,9 @@ TEST(Impactor, ARunRestoredInContactContinuesBitwise) {
   ASSERT_GT(sim.model().impactors()[0].force.norm(), 0.0); // in contact
   StateArchive saved;
   sim.save_state(saved);
-  Simulation copy(c, fs::path(FDEM_DATA_DIR));
-  copy.restore_state(saved);
-  for (int k = 0; k < 100; ++k) {
-    sim.step(dt);
-    copy.step(dt);
-  }
-  EXPECT_EQ(sim.de()->particles().position, copy.de()->particles().position);
-  EXPECT_EQ(sim.fe_state().u, copy.fe_state().u);
-  EXPECT_EQ(sim.model().impactors()[0].force, copy.model().impactors()[0].force);
-  EXPECT_EQ(sim.model().impactors()[0].position, copy.model().impactors()[0].position);
+  const auto copy = test::restored_beside(sim, c, saved, dt, 100);
+  EXPECT_EQ(sim.model().impactors()[0].force, copy->model().impactors()[0].force);
+  EXPECT_EQ(sim.model().impactors()[0].position, copy->model().impactors()[0].position);
   // Imposed: the wall kept its velocity while it pushed.
   EXPECT_EQ(sim.model().impactors()[0].velocity, Vec3(0, 0, -5));
 }

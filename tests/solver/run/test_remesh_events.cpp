@@ -450,17 +450,10 @@ TEST(RemeshEvent, StateAfterAnExtendEventRestoresBitwise) {
   sim.save_state(saved);
   EXPECT_TRUE(saved.has("sim/de/rest"));
   EXPECT_GT(saved.integers("sim/de/rest_beam").size(), 20u);
-  Simulation copy(c, fs::path(FDEM_DATA_DIR));
-  copy.restore_state(saved);
-  for (int k = 0; k < 100; ++k) {
-    sim.step(dt);
-    copy.step(dt);
-  }
-  EXPECT_EQ(sim.de()->particles().position, copy.de()->particles().position);
-  EXPECT_EQ(sim.fe_state().u, copy.fe_state().u);
+  const auto copy = test::restored_beside(sim, c, saved, dt, 100);
   StateArchive a, b;
   sim.save_state(a);
-  copy.save_state(b);
+  copy->save_state(b);
   EXPECT_TRUE(a.differences(b).empty()) << a.differences(b).front();
 }
 
