@@ -65,8 +65,10 @@ void CoupledModel::step(double dt) {
     de_->step(dt);
   else
     fdem::step(fe_, fs_, dt);
+  // Each part's forces at t^{n+1} were its last evaluation: the impactor takes their opposite.
   for (Impactor& imp : impactors_) {
-    imp.force = force_on_impactor(imp);
+    imp.force = (fe_active_ > 0 ? imp.from_fe : Vec3(Vec3::Zero())) +
+                (de_ ? imp.from_de : Vec3(Vec3::Zero()));
     imp.correct();
   }
   time_ += dt;
@@ -108,20 +110,29 @@ void CoupledModel::add_impactor(Impactor imp) {
 void CoupledModel::install_state_forces() {
   if (impactors_.empty()) return;
   fe_.state_force = [this](const FemState& st, MatX3d& f_ext) {
+    for (Impactor& imp : impactors_) imp.from_fe.setZero();
     for (Index i = 0; i < fe_.num_nodes(); ++i) {
       if (!st.node_active[static_cast<std::size_t>(i)]) continue;
       const Vec3 x = (fe_.mesh.nodes.row(i) + st.u.row(i)).transpose();
-      for (const Impactor& imp : impactors_)
-        f_ext.row(i) += imp.contact_force(x, 0.0, st.mass[i]).transpose();
+      for (Impactor& imp : impactors_) {
+        const Vec3 f = imp.contact_force(x, 0.0, st.mass[i]);
+        f_ext.row(i) += f.transpose();
+        imp.from_fe -= f;
+      }
     }
   };
   if (de_)
     de_->set_state_force(
         [this](const ParticleState& ps, std::vector<Index>& particles, std::vector<Vec3>& forces) {
+          for (Impactor& imp : impactors_) imp.from_de.setZero();
           for (Index p = 0; p < ps.position.rows(); ++p) {
             Vec3 f = Vec3::Zero();
-            for (const Impactor& imp : impactors_)
-              f += imp.contact_force(ps.position.row(p).transpose(), ps.radius[p], ps.mass[p]);
+            for (Impactor& imp : impactors_) {
+              const Vec3 fi =
+                  imp.contact_force(ps.position.row(p).transpose(), ps.radius[p], ps.mass[p]);
+              f += fi;
+              imp.from_de -= fi;
+            }
             if (f.squaredNorm() > 0.0) {
               particles.push_back(p);
               forces.push_back(f);
@@ -130,22 +141,23 @@ void CoupledModel::install_state_forces() {
         });
 }
 
-// The same forces the parts received, from the same positions: the impactor takes exactly
-// their opposite.
+// The same forces the parts receive, from the state as it is, summed as the parts' own
+// evaluations sum them (from_fe + from_de): for start(), where a part may not have
+// evaluated its forces in this state (a resumed run), with the same bits the step gets.
 Vec3 CoupledModel::force_on_impactor(const Impactor& imp) const {
-  Vec3 f = Vec3::Zero();
+  Vec3 fe = Vec3::Zero(), de = Vec3::Zero();
   if (fe_active_ > 0)
     for (Index i = 0; i < fe_.num_nodes(); ++i) {
       if (!fs_.node_active[static_cast<std::size_t>(i)]) continue;
       const Vec3 x = (fe_.mesh.nodes.row(i) + fs_.u.row(i)).transpose();
-      f -= imp.contact_force(x, 0.0, fs_.mass[i]);
+      fe -= imp.contact_force(x, 0.0, fs_.mass[i]);
     }
   if (de_) {
     const ParticleState& ps = de_->particles();
     for (Index p = 0; p < ps.position.rows(); ++p)
-      f -= imp.contact_force(ps.position.row(p).transpose(), ps.radius[p], ps.mass[p]);
+      de -= imp.contact_force(ps.position.row(p).transpose(), ps.radius[p], ps.mass[p]);
   }
-  return f;
+  return fe + de;
 }
 
 DeSet CoupledModel::de_set() const {

@@ -139,7 +139,7 @@ private:
   void install_de(const DeSet& des);
   void install_de_loads(const DeSet& des);
   void install_state_forces();
-  Vec3 force_on_impactor(const Impactor& impactor) const; // −Σ of the parts' contact forces
+  Vec3 force_on_impactor(const Impactor& impactor) const; // −Σ of the parts' contact forces, anew
   void install_coupling(const DeSet& des, bool strict_interface);
 
   FemModel fe_;

@@ -43,8 +43,11 @@ struct Impactor {
   double kappa = 0.5;           // contact frequency × Δt
   Vec3 velocity = Vec3::Zero(); // m/s
   Vec3 force = Vec3::Zero();    // the body's force on the impactor, at the current time (N)
-  double dt = 0.0;              // Δt₀, the step the penalty is scaled to (the first one)
-  double last_step = 0.0;       // the step being taken (set by predict)
+  // What each part's last force evaluation pushed back on it (minus the forces it applied),
+  // so the step reads them instead of testing every node and DE again.
+  Vec3 from_fe = Vec3::Zero(), from_de = Vec3::Zero();
+  double dt = 0.0;        // Δt₀, the step the penalty is scaled to (the first one)
+  double last_step = 0.0; // the step being taken (set by predict)
 
   // Signed distance of x to the surface and the outward normal there.
   double gap(const Vec3& x, Vec3& normal) const;
